@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(fdi VERSION 0.1.0 DESCRIPTION "Fault detection and isolation with neural networks"
+        LANGUAGES CXX)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(FdiOptions)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+if(FDI_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(FDI_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Every plugin module of the build tree lands in one folder, the last entry of the search path.
+set(FDI_BUILD_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(FDI_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/fdi/plugins)
+set(FDI_IN_TREE ON)
+
+include(FdiPlugin)
+
+if(FDI_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+add_subdirectory(framework)
+add_subdirectory(plants)
+add_subdirectory(plugins)
+add_subdirectory(detectors)
+if(FDI_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(FDI_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(FdiInstall)

@@ -1,0 +1,2 @@
+add_subdirectory(fixed_threshold)
+add_subdirectory(two_sided_cusum)

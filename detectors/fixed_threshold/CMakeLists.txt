@@ -1,0 +1,1 @@
+fdi_add_plugin(fixed_threshold SOURCES fixed_threshold.cpp)

@@ -1,0 +1,1 @@
+fdi_add_plugin(two_sided_cusum SOURCES two_sided_cusum.cpp)

@@ -1,0 +1,112 @@
+// two_sided_cusum: Page's two-sided CUSUM for a change in the mean of one channel.
+//
+//   g+_k = max(0, g+_{k-1} + (x_k - mu0) - nu),   g-_k = max(0, g-_{k-1} - (x_k - mu0) - nu),
+//
+// active while max(g+, g-) > h (Basseville and Nikiforov 1993, sect. 2.2). mu0 is `target`, or
+// the mean of the channel on fault-free data when `target` is not set. With `scale = sigma`,
+// drift nu and threshold h are in units of the channel's fault-free standard deviation. With
+// `restart`, both sums return to 0 after each detection (one active sample per detection).
+
+#include <algorithm>
+#include <cmath>
+
+#include "fdi/plugin.hpp"
+
+namespace fdi::plugins {
+
+class TwoSidedCusum final : public ChangeDetector {
+ public:
+  static void DeclareParams(ParamSchema& s) {
+    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
+    s.Optional("target", ParamType::kDouble, "input unit",
+               "In-control mean mu0 (default: its mean on fault-free data)");
+    s.Add("drift", 0.5, "input unit or sigma", "Drift nu: half the smallest change to detect")
+        .Min(0.0);
+    s.Add("threshold", 5.0, "input unit or sigma", "Alarm threshold h").Min(1e-12);
+    s.Add("scale", "absolute", "", "Units of drift and threshold").Choices({"absolute", "sigma"});
+    s.Add("restart", false, "", "Restart both sums at 0 after each detection");
+  }
+
+  explicit TwoSidedCusum(const Params& p)
+      : ChangeDetector(p),
+        drift_(p.GetDouble("drift")),
+        threshold_(p.GetDouble("threshold")),
+        sigma_units_(p.GetString("scale") == "sigma"),
+        restart_(p.GetBool("restart")) {
+    DeclareInput(p.GetString("input"));
+    DeclareOutput(section() + ".g_pos");
+    DeclareOutput(section() + ".g_neg");
+    if (p.Has("target")) {
+      mu0_ = p.GetDouble("target");
+      have_target_ = true;
+    }
+    calibrated_ = have_target_ && !sigma_units_;
+    if (calibrated_) {
+      nu_ = drift_;
+      h_ = threshold_;
+    }
+  }
+
+ private:
+  void DoReset() override {
+    g_pos_ = 0.0;
+    g_neg_ = 0.0;
+  }
+
+  bool DoUpdate(std::span<const double> in, std::span<double> out) override {
+    const double e = in[0] - mu0_;
+    g_pos_ = std::max(0.0, g_pos_ + e - nu_);
+    g_neg_ = std::max(0.0, g_neg_ - e - nu_);
+    out[1] = g_pos_;
+    out[2] = g_neg_;
+    const bool active = std::max(g_pos_, g_neg_) > h_;
+    if (active && restart_) DoReset();
+    return active;
+  }
+
+  bool DoNeedsCalibration() const override { return !calibrated_; }
+  void DoObserveCalibration(std::span<const double> in) override {
+    ++n_;
+    const double delta = in[0] - mean_;
+    mean_ += delta / static_cast<double>(n_);
+    m2_ += delta * (in[0] - mean_);
+  }
+  void DoFinishCalibration() override {
+    if (n_ < 2) {
+      throw Error("[" + section() + "] (plugin two_sided_cusum): calibration saw " +
+                  std::to_string(n_) + " fault-free samples; it needs at least 2.");
+    }
+    sigma_ = std::sqrt(m2_ / static_cast<double>(n_ - 1));
+    if (!have_target_) mu0_ = mean_;
+    const double unit = sigma_units_ ? sigma_ : 1.0;
+    nu_ = drift_ * unit;
+    h_ = threshold_ * unit;
+    calibrated_ = true;
+  }
+  nlohmann::json DoCalibration() const override {
+    if (n_ == 0) return {};
+    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_}, {"mu0", mu0_},
+            {"drift", nu_},  {"threshold", h_}};
+  }
+
+  double drift_;
+  double threshold_;
+  bool sigma_units_;
+  bool restart_;
+  bool have_target_ = false;
+  bool calibrated_ = false;
+  double mu0_ = 0.0;
+  double nu_ = 0.0;
+  double h_ = 0.0;
+  double g_pos_ = 0.0;
+  double g_neg_ = 0.0;
+  std::int64_t n_ = 0;
+  double mean_ = 0.0;
+  double m2_ = 0.0;
+  double sigma_ = 0.0;
+};
+
+}  // namespace fdi::plugins
+
+FDI_PLUGIN(fdi::plugins::TwoSidedCusum, "1.0.0",
+           "Page's two-sided CUSUM for a change in mean of one channel (drift, threshold)")

@@ -1,0 +1,58 @@
+# The host library: roles, parameters, config, loader, chain, data and metrics.
+add_library(fdi SHARED
+  src/chain.cpp
+  src/channel.cpp
+  src/config.cpp
+  src/csv.cpp
+  src/error.cpp
+  src/io.cpp
+  src/loader.cpp
+  src/metrics.cpp
+  src/network_view.cpp
+  src/params.cpp
+  src/run.cpp
+  src/stage.cpp
+)
+add_library(fdi::fdi ALIAS fdi)
+set_target_properties(fdi PROPERTIES OUTPUT_NAME fdi VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME fdi)
+target_include_directories(fdi PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_definitions(fdi PRIVATE FDI_BUILDING_LIBRARY
+  FDI_BUILD_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}"
+  FDI_INSTALL_PLUGIN_DIR_REL="${FDI_INSTALL_PLUGIN_DIR}"
+  FDI_VERSION="${PROJECT_VERSION}")
+# fdi_abi carries what host and every plugin must share (Eigen alignment, std::filesystem in
+# Boost.DLL); it is part of the exported package, so out-of-tree plugins get it too.
+add_library(fdi_abi INTERFACE)
+add_library(fdi::abi ALIAS fdi_abi)
+set_target_properties(fdi_abi PROPERTIES EXPORT_NAME abi)
+target_compile_definitions(fdi_abi INTERFACE BOOST_DLL_USE_STD_FS)
+target_compile_features(fdi_abi INTERFACE cxx_std_20)
+target_link_libraries(fdi_abi INTERFACE Eigen3::Eigen Boost::headers nlohmann_json::nlohmann_json
+                      ${CMAKE_DL_LIBS})
+target_link_libraries(fdi PUBLIC fdi_abi PRIVATE Boost::program_options fdi_dev_flags)
+
+# The command line tool.
+add_executable(fdi_cli
+  app/main.cpp
+)
+set_target_properties(fdi_cli PROPERTIES OUTPUT_NAME fdi
+                      INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+target_link_libraries(fdi_cli PRIVATE fdi Boost::program_options fdi_dev_flags)
+target_compile_definitions(fdi_cli PRIVATE FDI_VERSION="${PROJECT_VERSION}")
+
+if(FDI_BUILD_TESTS)
+  add_executable(fdi_framework_test
+    test/chain_test.cpp
+    test/config_test.cpp
+    test/csv_test.cpp
+    test/io_test.cpp
+    test/metrics_test.cpp
+    test/network_view_test.cpp
+    test/params_test.cpp
+  )
+  target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+  gtest_discover_tests(fdi_framework_test DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,122 @@
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fdi/config.hpp"
+#include "fdi/csv.hpp"
+#include "fdi/export.hpp"
+#include "fdi/loader.hpp"
+#include "fdi/metrics.hpp"
+#include "fdi/stage.hpp"
+
+namespace fdi {
+
+class EventWriter;
+
+/// A residual test (`[test.NAME]`): one residual judged by a threshold's limits or by a change
+/// detector run on it, optionally gated by change detectors on the inputs, labelled with the
+/// faults it indicates. The framework's decision stage turns each test into an alarm, and the
+/// fault-signature table (which tests each fault sets off) turns the alarm pattern into an
+/// isolated fault.
+struct TestSpec {
+  std::string section;
+  std::string residual;
+  std::string threshold;  // section of a threshold, or ""
+  std::string detector;   // section of a change detector, or ""
+  std::vector<std::string> gates;
+  std::vector<std::string> faults;
+};
+
+/// Where a run writes, when it writes (either may be null).
+struct RunOutputs {
+  CsvWriter* traces = nullptr;
+  EventWriter* events = nullptr;
+};
+
+/// What one run gave.
+struct RunResult {
+  MetricsSummary metrics;
+  std::uint64_t seed = 0;
+  double compute_seconds = 0.0;  // wall time of the sample loop
+};
+
+/// What training one model gave.
+struct TrainReport {
+  std::string section;
+  std::filesystem::path file;
+  std::int64_t training_rows = 0;
+  std::int64_t validation_rows = 0;
+  TrainSummary summary;
+};
+
+/// A chain: a plant, its stages wired by channel name, residual tests and the decision stage.
+/// Build checks the whole graph (plugins, roles, parameters, channels, order, tests) before
+/// anything runs. One chain runs on one thread; build one chain per thread to run in parallel.
+class FDI_EXPORT Chain {
+ public:
+  /// Creates every stage of `config` through `loader` and wires them to the plant. Throws
+  /// ConfigError on any problem, naming the section and key.
+  static std::unique_ptr<Chain> Build(const Config& config, const PluginLoader& loader);
+  ~Chain();
+  Chain(const Chain&) = delete;
+  Chain& operator=(const Chain&) = delete;
+
+  Plant& plant() const;
+  /// Every stage after the plant, in the order they run (dependencies first).
+  std::vector<Stage*> stages() const;
+  const std::vector<TestSpec>& tests() const;
+  /// Names of the channels written to traces, in order (after `t`).
+  const std::vector<std::string>& channel_names() const;
+  /// The resolved parameters of every section, for the resolved config and the summary.
+  const std::vector<Params>& resolved() const;
+  /// Name and version of each plugin used.
+  nlohmann::json plugins() const;
+  /// Samples at the start of a run before decisions start (the longest delay tap).
+  std::int64_t warmup_samples() const;
+
+  /// Trains every trainable model on the fault-free data of `[train] data`, saves it to its
+  /// `file`, and logs figures to `log`.
+  std::vector<TrainReport> Train(std::ostream& log);
+  /// Makes the chain ready to run: loads models that are not trained from their files, binds
+  /// network views, prepares stages, and calibrates stages on the `[train]` data when they need
+  /// it. Idempotent.
+  void Ready();
+  /// What calibration found, by section.
+  nlohmann::json calibration() const;
+
+  /// Runs the plant from its start with `seed` through the chain (Ready first).
+  RunResult Run(std::uint64_t seed, const RunOutputs& outputs = {});
+  /// The seed of `[run] seed`.
+  std::uint64_t default_seed() const;
+
+  struct Impl;
+
+ private:
+  explicit Chain(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Streams events (alarm on/off, gate closed/open, isolated fault) to `events.csv`:
+/// `sample,t,event,source,detail`.
+class FDI_EXPORT EventWriter {
+ public:
+  explicit EventWriter(const std::filesystem::path& file);
+  ~EventWriter();
+  EventWriter(const EventWriter&) = delete;
+  EventWriter& operator=(const EventWriter&) = delete;
+  void Write(std::int64_t sample, double t, std::string_view event, std::string_view source,
+             std::string_view detail);
+  void Close();
+
+ private:
+  std::filesystem::path file_;
+  std::FILE* stream_ = nullptr;
+};
+
+}  // namespace fdi

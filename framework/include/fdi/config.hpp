@@ -1,0 +1,72 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "fdi/export.hpp"
+#include "fdi/params.hpp"
+
+namespace fdi {
+
+/// One `key = value` line of a config, with where it came from.
+struct ConfigEntry {
+  std::string key;
+  std::string value;
+  std::string origin;               // "chain.ini:12" or "--set model.speed.hidden=20"
+  std::filesystem::path base_dir;   // relative paths in the value are taken from here
+};
+
+struct ConfigSection {
+  std::string name;
+  std::string origin;
+  std::vector<ConfigEntry> entries;
+};
+
+/// An INI config read with Boost.Program_options: one section per stage instance (`[model.speed]`),
+/// `plugin =` plus that plugin's parameters; framework sections `[run]`, `[train]`, `[test.*]`,
+/// `[data.*]`. Keep it syntax-only: what keys mean is checked by Resolve against a schema.
+class FDI_EXPORT Config {
+ public:
+  /// Reads a file; a line that is neither `[section]`, `key = value`, blank nor a `#` comment, a
+  /// key outside any section, or a malformed section name is a ConfigError naming file and line.
+  static Config FromFile(const std::filesystem::path& file);
+  static Config FromText(std::string_view text, const std::string& name,
+                         const std::filesystem::path& base_dir);
+
+  /// Applies `section.key=value` (from `--set`); the section is created when absent. A repeatable
+  /// key's values are replaced, not appended.
+  void Override(std::string_view assignment);
+
+  const std::string& name() const { return name_; }
+  const std::filesystem::path& base_dir() const { return base_dir_; }
+  const std::vector<ConfigSection>& sections() const { return sections_; }
+  const ConfigSection* Find(std::string_view section) const;
+  /// The sections named `prefix.NAME`, in file order.
+  std::vector<std::string> SectionsWithPrefix(std::string_view prefix) const;
+  /// The value of `key` in `section`, or "" (for `plugin =`, read before the schema is known).
+  std::string Value(std::string_view section, std::string_view key) const;
+  /// Where `[section]` starts ("chain.ini:3"), or the config's name.
+  std::string Origin(std::string_view section) const;
+
+ private:
+  ConfigSection& Section(const std::string& name, const std::string& origin);
+
+  std::string name_;
+  std::filesystem::path base_dir_;
+  std::vector<ConfigSection> sections_;
+};
+
+/// Checks one section against a schema and fills defaults: an unknown key is an error naming
+/// the section and suggesting the nearest known key; a bad value names key, value and what was
+/// expected; a missing required key is named with its help. Keys in `framework_keys` (such as
+/// `plugin`) are read by the framework, not the plugin, and skipped. Paths are made absolute.
+FDI_EXPORT Params Resolve(const Config& config, std::string_view section, const ParamSchema& schema,
+                          const std::string& plugin,
+                          const std::vector<std::string>& framework_keys = {"plugin"});
+
+/// Writes resolved sections back as INI text (the resolved config saved beside every result).
+FDI_EXPORT std::string ToIni(const std::vector<Params>& sections);
+
+}  // namespace fdi

@@ -1,0 +1,75 @@
+#pragma once
+
+// The binary contract between host and plugins: the info record each plugin exports and the
+// fingerprint of what must match for C++ objects to cross the boundary.
+
+#include <cstdint>
+#include <type_traits>
+
+#include <Eigen/Core>
+#include <boost/version.hpp>
+#include <nlohmann/json.hpp>
+
+#include "fdi/export.hpp"
+#include "fdi/params.hpp"
+#include "fdi/stage.hpp"
+
+#define FDI_STRINGIFY_(x) #x
+#define FDI_STRINGIFY(x) FDI_STRINGIFY_(x)
+
+namespace fdi {
+
+/// Bumped whenever a role's layout or the plugin entry points change.
+#ifndef FDI_ABI_VERSION
+#define FDI_ABI_VERSION 1
+#endif
+
+/// What must match between host and plugin for C++ objects to cross the boundary: compiler,
+/// standard library ABI, Boost, Eigen (and its alignment), nlohmann-json.
+#define FDI_BUILD_FINGERPRINT                                                              \
+  "gcc " __VERSION__ "; cxx11-abi " FDI_STRINGIFY(_GLIBCXX_USE_CXX11_ABI) "; boost " BOOST_LIB_VERSION \
+  "; eigen " FDI_STRINGIFY(EIGEN_WORLD_VERSION) "." FDI_STRINGIFY(EIGEN_MAJOR_VERSION) "." FDI_STRINGIFY( \
+      EIGEN_MINOR_VERSION) "; eigen-align " FDI_STRINGIFY(EIGEN_MAX_ALIGN_BYTES) "; json " FDI_STRINGIFY( \
+      NLOHMANN_JSON_VERSION_MAJOR) "." FDI_STRINGIFY(NLOHMANN_JSON_VERSION_MINOR)
+
+/// The info record each plugin exports. Plain data: the host reads and checks it before it calls
+/// anything else in the library. `abi_version` stays the first member in every ABI version.
+struct PluginInfo {
+  std::uint32_t abi_version;
+  const char* fingerprint;
+  Role role;
+  const char* name;
+  const char* version;
+  const char* description;
+  void (*declare_params)(ParamSchema&);
+};
+
+using PluginInfoFunction = const PluginInfo&();
+using PluginCreateFunction = Stage*(const Params&);
+
+/// The host's own fingerprint, to compare with a plugin's.
+FDI_EXPORT const char* HostFingerprint();
+
+namespace detail {
+template <class T>
+constexpr Role RoleOf() {
+  if constexpr (std::is_base_of_v<Plant, T>) return Role::kPlant;
+  else if constexpr (std::is_base_of_v<Model, T>) return Role::kModel;
+  else if constexpr (std::is_base_of_v<ResidualGenerator, T>) return Role::kResidualGenerator;
+  else if constexpr (std::is_base_of_v<Threshold, T>) return Role::kThreshold;
+  else {
+    static_assert(std::is_base_of_v<ChangeDetector, T>,
+                  "an fdi plugin class derives from one of the five roles");
+    return Role::kChangeDetector;
+  }
+}
+
+/// Registration for plugins compiled into an executable (FDI_STATIC_PLUGIN), used by benchmarks
+/// and tests that compare a statically linked chain with the loaded one.
+struct FDI_EXPORT StaticRegistration {
+  StaticRegistration(PluginInfoFunction* info, PluginCreateFunction* create);
+};
+}  // namespace detail
+
+}  // namespace fdi
+

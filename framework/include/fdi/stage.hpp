@@ -1,0 +1,225 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "fdi/channel.hpp"
+#include "fdi/export.hpp"
+#include "fdi/network_view.hpp"
+#include "fdi/params.hpp"
+
+namespace fdi {
+
+/// The five roles of an FDI chain (DESIGN.md). The section prefix of a config names the role
+/// it expects: `[plant]`, `[model.*]`, `[residual.*]`, `[threshold.*]`, `[detector.*]`.
+enum class Role { kPlant, kModel, kResidualGenerator, kThreshold, kChangeDetector };
+
+FDI_EXPORT const char* RoleName(Role role);
+
+/// Base of every stage. A stage's constructor declares the channels it reads and writes; the chain
+/// resolves names to indices once, when it is built, and hands each call contiguous spans in
+/// declaration order. Public methods are non-virtual and check; plugins override the private
+/// `Do...` hooks.
+class FDI_EXPORT Stage {
+ public:
+  virtual ~Stage();
+  Stage(const Stage&) = delete;
+  Stage& operator=(const Stage&) = delete;
+
+  Role role() const { return role_; }
+  /// The config section of this instance ("threshold.speed") and its plugin name.
+  const std::string& section() const { return section_; }
+  const std::string& plugin() const { return plugin_; }
+  const std::vector<ChannelRef>& inputs() const { return inputs_; }
+  const std::vector<ChannelDecl>& outputs() const { return outputs_; }
+  /// Sections of models whose network view this stage consumes (see DeclareNetwork).
+  const std::vector<std::string>& network_links() const { return network_links_; }
+
+  /// Called once by the chain before the first sample, with the chain's sample period [s].
+  void Prepare(double sample_period);
+  double sample_period() const { return sample_period_; }
+  /// Returns the stage to its just-built state: run state is cleared, trained weights and
+  /// calibration are kept.
+  void Reset();
+
+  /// Called by the chain for each network this stage declared, before Prepare.
+  void BindNetwork(const std::string& model_section, const NetworkView& view);
+
+  /// Calibration on fault-free data, for stages that learn figures such as a residual standard
+  /// deviation. The chain streams fault-free samples (the stage's own inputs) through Observe,
+  /// then calls FinishCalibration.
+  bool needs_calibration() const;
+  void ObserveCalibration(std::span<const double> in);
+  void FinishCalibration();
+  /// What calibration found, for the summary (empty when the stage does not calibrate).
+  nlohmann::json calibration() const;
+
+ protected:
+  Stage(Role role, const Params& params);
+
+  /// Declares an input channel (`name` or `name[-d]`); returns its index in the input span.
+  int DeclareInput(std::string_view channel);
+  /// Declares an output channel; returns its index in the output span.
+  int DeclareOutput(std::string name, ChannelKind kind = ChannelKind::kDerived,
+                    double noise_std = 0.0);
+  /// Declares that this stage consumes the network view of the model in `model_section`.
+  void DeclareNetwork(std::string model_section);
+
+  /// Checks the spans the chain hands over against the declarations.
+  void CheckSpans(std::size_t in, std::size_t out) const;
+
+ private:
+  virtual void DoPrepare() {}
+  virtual void DoReset() {}
+  virtual void DoBindNetwork(const std::string& /*model_section*/, const NetworkView& /*view*/) {}
+  virtual bool DoNeedsCalibration() const { return false; }
+  virtual void DoObserveCalibration(std::span<const double> /*in*/) {}
+  virtual void DoFinishCalibration() {}
+  virtual nlohmann::json DoCalibration() const { return {}; }
+
+  Role role_;
+  std::string section_;
+  std::string plugin_;
+  std::vector<ChannelRef> inputs_;
+  std::vector<ChannelDecl> outputs_;
+  std::vector<std::string> network_links_;
+  double sample_period_ = 0.0;
+  bool calibration_finished_ = false;
+};
+
+/// A source of samples: a simulator or a recording. It has no inputs; each Step writes one
+/// sample of every declared output (measured channels, references, ground truth, fault flags).
+class FDI_EXPORT Plant : public Stage {
+ public:
+  ~Plant() override;
+
+  /// Starts (or restarts) the plant from its initial state with the given seed.
+  void Start(std::uint64_t seed);
+  /// Writes the next sample; returns false when the plant has no more samples.
+  bool Step(std::span<double> out);
+  /// The sample period [s] (the time between two Step calls).
+  double plant_sample_period() const;
+  /// The time of sample 0 [s].
+  double start_time() const { return DoStartTime(); }
+  /// Number of samples if known in advance, else -1 (for progress bars and preallocation).
+  std::int64_t expected_samples() const { return DoExpectedSamples(); }
+
+ protected:
+  explicit Plant(const Params& params);
+
+ private:
+  virtual void DoStart(std::uint64_t seed) = 0;
+  virtual bool DoStep(std::span<double> out) = 0;
+  virtual double DoSamplePeriod() const = 0;
+  virtual double DoStartTime() const { return 0.0; }
+  virtual std::int64_t DoExpectedSamples() const { return -1; }
+};
+
+/// Training data for a model: one row per sample, columns in the order of the model's inputs
+/// (delays applied) and targets; the validation rows are held out for early stopping.
+struct TrainingSet {
+  Eigen::MatrixXd inputs;
+  Eigen::MatrixXd targets;
+  Eigen::MatrixXd validation_inputs;
+  Eigen::MatrixXd validation_targets;
+  /// Noise standard deviation of each target channel as the plant declares it (0 = unknown).
+  Eigen::VectorXd target_noise_std;
+  std::uint64_t seed = 1;
+};
+
+/// What a training run did and reached.
+struct TrainSummary {
+  std::string stop_reason;
+  int epochs = 0;
+  double seconds = 0.0;
+  double train_mse = 0.0;
+  double validation_mse = 0.0;
+  /// Anything else the model wants in the report and the model file.
+  nlohmann::json details = nlohmann::json::object();
+};
+
+/// Estimates plant outputs from named input channels (PAPER.md eq. 4, 7). A trainable model
+/// learns its target channels from fault-free data, saves itself to a file and loads it back.
+class FDI_EXPORT Model : public Stage {
+ public:
+  ~Model() override;
+
+  /// One estimate per output, from the current inputs.
+  void Predict(std::span<const double> in, std::span<double> out);
+
+  /// The measured channels the model learns (one per output).
+  const std::vector<std::string>& targets() const { return targets_; }
+  bool trainable() const { return DoTrainable(); }
+  bool trained() const { return DoTrained(); }
+  TrainSummary Train(const TrainingSet& data);
+  void Save(const std::filesystem::path& file) const;
+  void Load(const std::filesystem::path& file);
+  /// The model as a feed-forward network, if it is one (else nullptr).
+  const NetworkView* network_view() const { return DoNetworkView(); }
+
+ protected:
+  explicit Model(const Params& params);
+  void DeclareTarget(std::string channel);
+
+ private:
+  virtual void DoPredict(std::span<const double> in, std::span<double> out) = 0;
+  virtual bool DoTrainable() const { return false; }
+  virtual bool DoTrained() const { return true; }
+  virtual TrainSummary DoTrain(const TrainingSet& data);
+  virtual void DoSave(const std::filesystem::path& file) const;
+  virtual void DoLoad(const std::filesystem::path& file);
+  virtual const NetworkView* DoNetworkView() const { return nullptr; }
+
+  std::vector<std::string> targets_;
+};
+
+/// Turns measured and estimated channels into residual channels (PAPER.md eq. 5).
+class FDI_EXPORT ResidualGenerator : public Stage {
+ public:
+  ~ResidualGenerator() override;
+  void Compute(std::span<const double> in, std::span<double> out);
+
+ protected:
+  explicit ResidualGenerator(const Params& params);
+
+ private:
+  virtual void DoCompute(std::span<const double> in, std::span<double> out) = 0;
+};
+
+/// Residual limits. The base declares two outputs, `<section>.lo` and `<section>.hi` (indices 0
+/// and 1 of the output span); a threshold may declare more after them. Evaluate returns true
+/// when it produced new limits at this sample; between evaluations the limits hold.
+class FDI_EXPORT Threshold : public Stage {
+ public:
+  ~Threshold() override;
+  bool Evaluate(std::span<const double> in, std::span<double> out);
+
+ protected:
+  explicit Threshold(const Params& params);
+
+ private:
+  virtual bool DoEvaluate(std::span<const double> in, std::span<double> out) = 0;
+};
+
+/// A change detector on any channels (PAPER.md eq. 12-16, or a CUSUM on a residual). The base
+/// declares output 0, `<section>.active` (1 while a change is detected); DoUpdate returns that
+/// state and fills the plugin's own outputs (its statistic) at the indices DeclareOutput gave.
+class FDI_EXPORT ChangeDetector : public Stage {
+ public:
+  ~ChangeDetector() override;
+  bool Update(std::span<const double> in, std::span<double> out);
+
+ protected:
+  explicit ChangeDetector(const Params& params);
+
+ private:
+  virtual bool DoUpdate(std::span<const double> in, std::span<double> out) = 0;
+};
+
+}  // namespace fdi

@@ -1,0 +1,267 @@
+#include "fdi/config.hpp"
+
+#include <algorithm>
+#include <map>
+#include <sstream>
+
+#include <boost/program_options/parsers.hpp>
+
+#include "fdi/error.hpp"
+#include "fdi/io.hpp"
+
+namespace fdi {
+
+namespace fs = std::filesystem;
+namespace po = boost::program_options;
+
+namespace {
+
+bool ValidSectionName(std::string_view name) {
+  if (name.empty() || name.front() == '.' || name.back() == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
+  });
+}
+
+bool ValidKey(std::string_view key) {
+  return !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
+std::string StripComment(std::string_view line) {
+  const auto hash = line.find('#');
+  return parse::Trim(line.substr(0, hash));
+}
+
+}  // namespace
+
+Config Config::FromFile(const fs::path& file) {
+  std::string text;
+  try {
+    text = ReadTextFile(file);
+  } catch (const DataError&) {
+    throw ConfigError("Cannot read the config file '" + file.string() + "'.");
+  }
+  const fs::path dir = fs::absolute(file).parent_path();
+  return FromText(text, file.string(), dir);
+}
+
+Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir) {
+  Config config;
+  config.name_ = name;
+  config.base_dir_ = base_dir;
+
+  // Pass 1: our own line scan, for line numbers in messages and for errors Program_options
+  // reports without one. Each `key = value` line is recorded in order.
+  struct Line {
+    std::string full_key;
+    int number;
+  };
+  std::vector<Line> lines;
+  std::map<std::string, int> section_lines;
+  std::vector<std::string> section_order;
+  std::string section;
+  std::istringstream in{std::string(text)};
+  std::string raw;
+  int number = 0;
+  while (std::getline(in, raw)) {
+    ++number;
+    const std::string line = StripComment(raw);
+    const std::string where = name + ":" + std::to_string(number);
+    if (line.empty()) continue;
+    if (line.front() == '[') {
+      if (line.back() != ']') throw ConfigError(where + ": '" + line + "' is missing its ']'.");
+      section = parse::Trim(std::string_view(line).substr(1, line.size() - 2));
+      if (!ValidSectionName(section)) {
+        throw ConfigError(where + ": '" + section +
+                          "' is not a valid section name (letters, digits, '_', '-' and '.').");
+      }
+      if (!section_lines.contains(section)) {
+        section_lines[section] = number;
+        section_order.push_back(section);
+      }
+      continue;
+    }
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) {
+      throw ConfigError(where + ": '" + line + "' is neither a [section] nor a 'key = value' line.");
+    }
+    const std::string key = parse::Trim(std::string_view(line).substr(0, eq));
+    if (!ValidKey(key)) {
+      throw ConfigError(where + ": '" + key + "' is not a valid key (letters, digits, '_', '-').");
+    }
+    if (section.empty()) {
+      throw ConfigError(where + ": key '" + key + "' stands before any [section].");
+    }
+    lines.push_back(Line{section + "." + key, number});
+  }
+
+  // Pass 2: Program_options parses the values; options come back in file order.
+  std::istringstream stream{std::string(text)};
+  po::parsed_options parsed(nullptr);
+  try {
+    parsed = po::parse_config_file(stream, po::options_description(), true);
+  } catch (const po::error& e) {
+    throw ConfigError(name + ": " + e.what() + ".");
+  }
+  for (const auto& name_section : section_order) {
+    config.Section(name_section, name + ":" + std::to_string(section_lines[name_section]));
+  }
+  std::map<std::string, std::size_t> seen;
+  for (const auto& option : parsed.options) {
+    const std::string& full = option.string_key;
+    // Match the option to the n-th line with the same full key.
+    std::size_t index = seen[full]++;
+    int line_number = 0;
+    for (const auto& line : lines) {
+      if (line.full_key == full && index-- == 0) {
+        line_number = line.number;
+        break;
+      }
+    }
+    const auto dot = full.rfind('.');
+    FDI_DEMAND(dot != std::string::npos, "every key stands in a section");
+    ConfigSection& s = config.Section(full.substr(0, dot), name);
+    s.entries.push_back(ConfigEntry{full.substr(dot + 1),
+                                    option.value.empty() ? "" : parse::Trim(option.value.front()),
+                                    name + ":" + std::to_string(line_number), base_dir});
+  }
+  return config;
+}
+
+ConfigSection& Config::Section(const std::string& name, const std::string& origin) {
+  for (auto& s : sections_) {
+    if (s.name == name) return s;
+  }
+  sections_.push_back(ConfigSection{name, origin, {}});
+  return sections_.back();
+}
+
+void Config::Override(std::string_view assignment) {
+  const std::string text(assignment);
+  const auto eq = text.find('=');
+  const std::string origin = "--set " + text;
+  if (eq == std::string::npos) {
+    throw ConfigError(origin + ": expected section.key=value, for example --set run.seed=3.");
+  }
+  const std::string full = parse::Trim(std::string_view(text).substr(0, eq));
+  const auto dot = full.rfind('.');
+  if (dot == std::string::npos || !ValidSectionName(full.substr(0, dot)) ||
+      !ValidKey(full.substr(dot + 1))) {
+    throw ConfigError(origin + ": '" + full +
+                      "' is not section.key (for example model.speed.hidden).");
+  }
+  const std::string key = full.substr(dot + 1);
+  ConfigSection& s = Section(full.substr(0, dot), origin);
+  std::erase_if(s.entries, [&](const ConfigEntry& e) { return e.key == key; });
+  s.entries.push_back(ConfigEntry{key, parse::Trim(std::string_view(text).substr(eq + 1)), origin,
+                                  fs::current_path()});
+}
+
+const ConfigSection* Config::Find(std::string_view section) const {
+  for (const auto& s : sections_) {
+    if (s.name == section) return &s;
+  }
+  return nullptr;
+}
+
+std::vector<std::string> Config::SectionsWithPrefix(std::string_view prefix) const {
+  std::vector<std::string> names;
+  for (const auto& s : sections_) {
+    if (s.name.size() > prefix.size() + 1 && s.name.starts_with(prefix) &&
+        s.name[prefix.size()] == '.') {
+      names.push_back(s.name);
+    }
+  }
+  return names;
+}
+
+std::string Config::Value(std::string_view section, std::string_view key) const {
+  const ConfigSection* s = Find(section);
+  if (s == nullptr) return "";
+  for (auto it = s->entries.rbegin(); it != s->entries.rend(); ++it) {
+    if (it->key == key) return it->value;
+  }
+  return "";
+}
+
+std::string Config::Origin(std::string_view section) const {
+  const ConfigSection* s = Find(section);
+  return s == nullptr ? name_ : s->origin;
+}
+
+Params Resolve(const Config& config, std::string_view section, const ParamSchema& schema,
+               const std::string& plugin, const std::vector<std::string>& framework_keys) {
+  const ConfigSection* s = config.Find(section);
+  const std::string name(section);
+  const std::string who = plugin.empty() ? "[" + name + "]" : "[" + name + "] (plugin " + plugin + ")";
+  std::map<std::string, std::vector<std::string>> values;
+  std::map<std::string, std::string> first_origin;
+  if (s != nullptr) {
+    for (const auto& entry : s->entries) {
+      if (std::find(framework_keys.begin(), framework_keys.end(), entry.key) !=
+          framework_keys.end()) {
+        continue;
+      }
+      const ParamSpec* spec = schema.Find(entry.key);
+      if (spec == nullptr) {
+        std::string message = entry.origin + ": " + who + " has no key '" + entry.key + "'";
+        const std::string suggestion = schema.Suggest(entry.key);
+        if (!suggestion.empty()) {
+          message += "; did you mean '" + suggestion + "'?";
+        } else {
+          message += ". Its keys are:";
+          for (const auto& k : framework_keys) message += " " + k;
+          for (const auto& sp : schema.specs()) message += " " + sp.name();
+          message += ".";
+        }
+        throw ConfigError(message);
+      }
+      if (values.contains(entry.key) && !spec->repeatable()) {
+        throw ConfigError(entry.origin + ": " + who + " sets key '" + entry.key +
+                          "' twice (first at " + first_origin[entry.key] + ").");
+      }
+      const std::string problem = spec->Check(entry.value);
+      if (!problem.empty()) {
+        throw ConfigError(entry.origin + ": " + who + " key '" + entry.key + "' = '" +
+                          entry.value + "' is not valid: expected " + problem + ".");
+      }
+      std::string value = entry.value;
+      if (spec->type() == ParamType::kPath) {
+        value = (entry.base_dir / fs::path(value)).lexically_normal().string();
+      }
+      values[entry.key].push_back(std::move(value));
+      first_origin.emplace(entry.key, entry.origin);
+    }
+  }
+  for (const auto& spec : schema.specs()) {
+    if (values.contains(spec.name())) continue;
+    if (spec.default_value()) {
+      std::string value = *spec.default_value();
+      if (spec.type() == ParamType::kPath && !value.empty()) {
+        value = (config.base_dir() / fs::path(value)).lexically_normal().string();
+      }
+      values[spec.name()] = {value};
+    } else if (spec.required()) {
+      throw ConfigError(config.Origin(section) + ": " + who + " needs key '" + spec.name() +
+                        "' (" + spec.help() + ").");
+    }
+  }
+  return Params(name, plugin, &schema, std::move(values));
+}
+
+std::string ToIni(const std::vector<Params>& sections) {
+  std::string text;
+  for (const auto& params : sections) {
+    if (!text.empty()) text += "\n";
+    text += "[" + params.section() + "]\n";
+    if (!params.plugin().empty()) text += "plugin = " + params.plugin() + "\n";
+    for (const auto& [key, values] : params.values()) {
+      for (const auto& value : values) text += key + " = " + value + "\n";
+    }
+  }
+  return text;
+}
+
+}  // namespace fdi

@@ -1,0 +1,267 @@
+#include "fdi/loader.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+
+#include "fdi/error.hpp"
+
+namespace fdi {
+
+namespace fs = std::filesystem;
+
+const char* HostFingerprint() { return FDI_BUILD_FINGERPRINT; }
+
+namespace {
+
+constexpr std::string_view kPrefix = "libfdi_";
+constexpr std::string_view kSuffix = ".so";
+
+std::string LibraryName(std::string_view name) {
+  return std::string(kPrefix) + std::string(name) + std::string(kSuffix);
+}
+
+// The plugins compiled into this executable, by name.
+struct BuiltInPlugin {
+  PluginInfoFunction* info;
+  PluginCreateFunction* create;
+};
+std::map<std::string, BuiltInPlugin, std::less<>>& BuiltInRegistry() {
+  static std::map<std::string, BuiltInPlugin, std::less<>> registry;
+  return registry;
+}
+
+// Plugins found in one folder: library names without prefix and suffix, sorted.
+std::vector<std::string> PluginsIn(const fs::path& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string file = it->path().filename().string();
+    if (file.size() > kPrefix.size() + kSuffix.size() && file.starts_with(kPrefix) &&
+        file.ends_with(kSuffix)) {
+      names.push_back(file.substr(kPrefix.size(), file.size() - kPrefix.size() - kSuffix.size()));
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// Refuses a library that someone else could have replaced.
+void CheckOwnership(const fs::path& file) {
+  struct stat info {};
+  if (::stat(file.c_str(), &info) == 0 && (info.st_mode & S_IWOTH) != 0) {
+    throw ConfigError("Refusing to load plugin library '" + file.string() +
+                      "': it is writable by other users, so anyone could have replaced its code.");
+  }
+  const fs::path dir = file.parent_path();
+  if (::stat(dir.c_str(), &info) == 0 && (info.st_mode & S_IWOTH) != 0) {
+    throw ConfigError("Refusing to load plugin library '" + file.string() + "': its folder '" +
+                      dir.string() +
+                      "' is writable by other users, so anyone could have put it there.");
+  }
+}
+
+void CheckInfo(const PluginInfo& info, const fs::path& file, std::string_view name) {
+  if (info.abi_version != FDI_ABI_VERSION) {
+    throw ConfigError("Plugin library '" + file.string() + "' was built for fdi plugin ABI " +
+                      std::to_string(info.abi_version) + ", but this fdi expects ABI " +
+                      std::to_string(FDI_ABI_VERSION) + ": rebuild the plugin against this fdi.");
+  }
+  if (std::strcmp(info.fingerprint, FDI_BUILD_FINGERPRINT) != 0) {
+    throw ConfigError("Plugin library '" + file.string() +
+                      "' was built with a different toolchain or library versions.\n  expected: " +
+                      std::string(FDI_BUILD_FINGERPRINT) + "\n  found:    " + info.fingerprint +
+                      "\nRebuild the plugin against this fdi.");
+  }
+  if (name != info.name) {
+    throw ConfigError("Plugin library '" + file.string() + "' calls itself '" + info.name +
+                      "', not '" + std::string(name) +
+                      "': the library file is named after the plugin (libfdi_<name>.so).");
+  }
+}
+
+}  // namespace
+
+namespace detail {
+StaticRegistration::StaticRegistration(PluginInfoFunction* info, PluginCreateFunction* create) {
+  BuiltInRegistry()[info().name] = BuiltInPlugin{info, create};
+}
+}  // namespace detail
+
+Plugin::Plugin(std::shared_ptr<const void> library, const PluginInfo& info,
+               PluginCreateFunction* create, fs::path file)
+    : library_(std::move(library)),
+      create_(create),
+      name_(info.name),
+      role_(info.role),
+      version_(info.version),
+      description_(info.description),
+      file_(std::move(file)) {
+  info.declare_params(schema_);
+  if (role_ == Role::kModel && schema_.Find("file") == nullptr) {
+    schema_.Optional("file", ParamType::kPath, "",
+                     "Model file: written by `fdi train`, read by `fdi run` (trainable models)");
+  }
+}
+
+Plugin::~Plugin() = default;
+
+Instance<Stage> Plugin::Create(const Params& params) const {
+  Stage* stage = nullptr;
+  try {
+    stage = create_(params);
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ConfigError("[" + params.section() + "] (plugin " + name_ +
+                      "): could not be created: " + e.what());
+  } catch (...) {
+    throw ConfigError("[" + params.section() + "] (plugin " + name_ +
+                      "): could not be created: an unknown exception was thrown.");
+  }
+  FDI_DEMAND(stage != nullptr, "a plugin factory returns an object");
+  FDI_DEMAND(stage->role() == role_, "a plugin creates a stage of the role it declares");
+  return Instance<Stage>(stage, StageDeleter{library_});
+}
+
+PluginLoader::PluginLoader(const std::vector<std::string>& plugin_path, bool use_environment) {
+  const auto add = [this](std::string_view list, const std::string& origin) {
+    std::size_t begin = 0;
+    while (begin <= list.size()) {
+      const std::size_t end = std::min(list.find(':', begin), list.size());
+      if (end > begin) search_path_.push_back({fs::path(list.substr(begin, end - begin)), origin});
+      begin = end + 1;
+    }
+  };
+  for (const auto& entry : plugin_path) add(entry, "--plugin-path");
+  if (use_environment) {
+    if (const char* env = std::getenv("FDI_PLUGIN_PATH")) add(env, "FDI_PLUGIN_PATH");
+  }
+  const fs::path self = boost::dll::this_line_location();
+  search_path_.push_back({self.parent_path() / "fdi" / "plugins", "install dir"});
+  search_path_.push_back({fs::path(FDI_BUILD_PLUGIN_DIR), "build tree"});
+}
+
+PluginLoader::PluginLoader(BuiltInTag) : built_in_(true) {}
+
+PluginLoader PluginLoader::BuiltIn() { return PluginLoader(BuiltInTag{}); }
+
+std::string PluginLoader::Searched() const {
+  if (built_in_) {
+    std::string text = "\n  built into this program:";
+    for (const auto& [name, plugin] : BuiltInRegistry()) text += " " + name;
+    return text;
+  }
+  std::string text = "\n  searched, in order:";
+  for (const auto& [dir, origin] : search_path_) {
+    text += "\n    " + dir.string() + " (" + origin + "): ";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) {
+      text += "no such folder";
+      continue;
+    }
+    const auto names = PluginsIn(dir);
+    if (names.empty()) text += "no plugins";
+    for (std::size_t i = 0; i < names.size(); ++i) text += (i == 0 ? "" : ", ") + names[i];
+  }
+  return text;
+}
+
+std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Role* expected,
+                                                 std::string_view context) const {
+  const std::string who = context.empty() ? "" : std::string(context) + ": ";
+  std::shared_ptr<const Plugin> plugin;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = cache_.find(name); it != cache_.end()) plugin = it->second.lock();
+  }
+  if (!plugin) {
+    if (built_in_) {
+      const auto& registry = BuiltInRegistry();
+      const auto it = registry.find(name);
+      if (it == registry.end()) {
+        throw ConfigError(who + "no plugin named '" + std::string(name) + "'." + Searched());
+      }
+      const PluginInfo& info = it->second.info();
+      CheckInfo(info, "(built in)", name);
+      plugin = std::make_shared<const Plugin>(nullptr, info, it->second.create, "(built in)");
+    } else {
+      for (const auto& [dir, origin] : search_path_) {
+        const fs::path file = dir / LibraryName(name);
+        std::error_code ec;
+        if (fs::exists(file, ec)) {
+          plugin = OpenFile(file, name);
+          break;
+        }
+      }
+      if (!plugin) {
+        throw ConfigError(who + "no plugin named '" + std::string(name) + "' (no file " +
+                          LibraryName(name) + " on the plugin search path)." + Searched() +
+                          "\n  add folders with --plugin-path DIR or FDI_PLUGIN_PATH.");
+      }
+    }
+    std::lock_guard lock(mutex_);
+    cache_[std::string(name)] = plugin;
+  }
+  if (expected != nullptr && plugin->role() != *expected) {
+    throw ConfigError(who + "plugin '" + std::string(name) + "' is a " + RoleName(plugin->role()) +
+                      ", but this section needs a " + RoleName(*expected) + " (" +
+                      plugin->file().string() + ").");
+  }
+  return plugin;
+}
+
+std::shared_ptr<const Plugin> PluginLoader::OpenFile(const fs::path& file,
+                                                     std::string_view name) const {
+  CheckOwnership(file);
+  auto library = std::make_shared<boost::dll::shared_library>();
+  try {
+    library->load(file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
+  } catch (const std::exception& e) {
+    throw ConfigError("Cannot load plugin library '" + file.string() + "': " + e.what() + ".");
+  }
+  for (const char* symbol : {"fdi_plugin_info", "fdi_plugin_create"}) {
+    if (!library->has(symbol)) {
+      throw ConfigError("'" + file.string() + "' is not an fdi plugin: it has no symbol '" +
+                        symbol + "' (a plugin ends with the line FDI_PLUGIN(Class, version, "
+                        "description)).");
+    }
+  }
+  const PluginInfo& info = library->get_alias<PluginInfoFunction>("fdi_plugin_info")();
+  CheckInfo(info, file, name);
+  auto* create = &library->get_alias<PluginCreateFunction>("fdi_plugin_create");
+  return std::make_shared<const Plugin>(std::shared_ptr<const void>(library), info, create, file);
+}
+
+std::vector<PluginLoader::Listing> PluginLoader::List() const {
+  std::vector<Listing> listings;
+  std::vector<std::string> names;
+  if (built_in_) {
+    for (const auto& [name, plugin] : BuiltInRegistry()) names.push_back(name);
+  } else {
+    for (const auto& [dir, origin] : search_path_) {
+      for (auto& name : PluginsIn(dir)) names.push_back(std::move(name));
+    }
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+  }
+  for (const auto& name : names) {
+    Listing listing{name, {}, nullptr, ""};
+    try {
+      listing.plugin = Open(name);
+      listing.file = listing.plugin->file();
+    } catch (const Error& e) {
+      listing.problem = e.what();
+    }
+    listings.push_back(std::move(listing));
+  }
+  return listings;
+}
+
+}  // namespace fdi

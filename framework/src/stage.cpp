@@ -1,0 +1,191 @@
+#include "fdi/stage.hpp"
+
+#include <cmath>
+
+#include "fdi/error.hpp"
+#include "fdi/params.hpp"
+
+namespace fdi {
+
+const char* RoleName(Role role) {
+  switch (role) {
+    case Role::kPlant: return "plant";
+    case Role::kModel: return "model";
+    case Role::kResidualGenerator: return "residual";
+    case Role::kThreshold: return "threshold";
+    case Role::kChangeDetector: return "detector";
+  }
+  return "?";
+}
+
+Stage::Stage(Role role, const Params& params)
+    : role_(role), section_(params.section()), plugin_(params.plugin()) {}
+
+Stage::~Stage() = default;
+
+int Stage::DeclareInput(std::string_view channel) {
+  inputs_.push_back(ChannelRef::Parse(channel, "[" + section_ + "]"));
+  return static_cast<int>(inputs_.size()) - 1;
+}
+
+int Stage::DeclareOutput(std::string name, ChannelKind kind, double noise_std) {
+  const ChannelRef ref = ChannelRef::Parse(name, "[" + section_ + "]");
+  if (ref.delay != 0) {
+    throw ConfigError("[" + section_ + "]: output channel '" + name + "' cannot carry a delay.");
+  }
+  for (const auto& out : outputs_) {
+    if (out.name == name) {
+      throw ConfigError("[" + section_ + "]: output channel '" + name + "' is declared twice.");
+    }
+  }
+  outputs_.push_back(ChannelDecl{std::move(name), kind, noise_std});
+  return static_cast<int>(outputs_.size()) - 1;
+}
+
+void Stage::DeclareNetwork(std::string model_section) {
+  network_links_.push_back(std::move(model_section));
+}
+
+void Stage::CheckSpans(std::size_t in, std::size_t out) const {
+  FDI_DEMAND(in == inputs_.size(), "the chain passes one value per declared input");
+  FDI_DEMAND(out == outputs_.size(), "the chain passes one slot per declared output");
+}
+
+void Stage::Prepare(double sample_period) {
+  FDI_DEMAND(sample_period > 0.0, "the sample period is positive");
+  sample_period_ = sample_period;
+  DoPrepare();
+}
+
+void Stage::Reset() { DoReset(); }
+
+void Stage::BindNetwork(const std::string& model_section, const NetworkView& view) {
+  view.Check();
+  DoBindNetwork(model_section, view);
+}
+
+bool Stage::needs_calibration() const { return !calibration_finished_ && DoNeedsCalibration(); }
+
+void Stage::ObserveCalibration(std::span<const double> in) {
+  FDI_DEMAND(in.size() == inputs_.size(), "calibration passes one value per declared input");
+  DoObserveCalibration(in);
+}
+
+void Stage::FinishCalibration() {
+  DoFinishCalibration();
+  calibration_finished_ = true;
+}
+
+nlohmann::json Stage::calibration() const { return DoCalibration(); }
+
+Plant::Plant(const Params& params) : Stage(Role::kPlant, params) {}
+Plant::~Plant() = default;
+
+void Plant::Start(std::uint64_t seed) { DoStart(seed); }
+
+bool Plant::Step(std::span<double> out) {
+  CheckSpans(0, out.size());
+  return DoStep(out);
+}
+
+double Plant::plant_sample_period() const {
+  const double ts = DoSamplePeriod();
+  if (!(ts > 0.0) || !std::isfinite(ts)) {
+    throw ConfigError("[" + section() + "] (plugin " + plugin() + "): the sample period " +
+                      std::to_string(ts) + " s is not a positive number.");
+  }
+  return ts;
+}
+
+Model::Model(const Params& params) : Stage(Role::kModel, params) {}
+Model::~Model() = default;
+
+void Model::DeclareTarget(std::string channel) {
+  const ChannelRef ref = ChannelRef::Parse(channel, "[" + section() + "]");
+  if (ref.delay != 0) {
+    throw ConfigError("[" + section() + "]: target channel '" + channel +
+                      "' cannot carry a delay.");
+  }
+  targets_.push_back(std::move(channel));
+}
+
+void Model::Predict(std::span<const double> in, std::span<double> out) {
+  CheckSpans(in.size(), out.size());
+  DoPredict(in, out);
+}
+
+TrainSummary Model::Train(const TrainingSet& data) {
+  if (!trainable()) {
+    throw ConfigError("[" + section() + "]: plugin " + plugin() + " is not trainable.");
+  }
+  const auto rows = data.inputs.rows();
+  if (rows == 0 || data.targets.rows() != rows ||
+      data.inputs.cols() != static_cast<Eigen::Index>(inputs().size()) ||
+      data.targets.cols() != static_cast<Eigen::Index>(targets_.size()) ||
+      data.validation_inputs.cols() != data.inputs.cols() ||
+      data.validation_targets.cols() != data.targets.cols() ||
+      data.validation_inputs.rows() != data.validation_targets.rows()) {
+    throw Error("[" + section() + "]: the training set has " + std::to_string(rows) +
+                " rows of " + std::to_string(data.inputs.cols()) + " inputs and " +
+                std::to_string(data.targets.cols()) + " targets; the model needs " +
+                std::to_string(inputs().size()) + " inputs and " +
+                std::to_string(targets_.size()) + " targets and at least one row.");
+  }
+  if (!data.inputs.allFinite() || !data.targets.allFinite()) {
+    throw Error("[" + section() + "]: the training set has a non-finite value.");
+  }
+  return DoTrain(data);
+}
+
+void Model::Save(const std::filesystem::path& file) const { DoSave(file); }
+void Model::Load(const std::filesystem::path& file) { DoLoad(file); }
+
+TrainSummary Model::DoTrain(const TrainingSet&) {
+  FDI_DEMAND(false, "a trainable model overrides DoTrain");
+}
+void Model::DoSave(const std::filesystem::path&) const {
+  throw ConfigError("[" + section() + "]: plugin " + plugin() + " cannot be saved to a file.");
+}
+void Model::DoLoad(const std::filesystem::path&) {
+  throw ConfigError("[" + section() + "]: plugin " + plugin() + " cannot be loaded from a file.");
+}
+
+ResidualGenerator::ResidualGenerator(const Params& params)
+    : Stage(Role::kResidualGenerator, params) {}
+ResidualGenerator::~ResidualGenerator() = default;
+
+void ResidualGenerator::Compute(std::span<const double> in, std::span<double> out) {
+  CheckSpans(in.size(), out.size());
+  DoCompute(in, out);
+}
+
+Threshold::Threshold(const Params& params) : Stage(Role::kThreshold, params) {
+  DeclareOutput(section() + ".lo");
+  DeclareOutput(section() + ".hi");
+}
+Threshold::~Threshold() = default;
+
+bool Threshold::Evaluate(std::span<const double> in, std::span<double> out) {
+  CheckSpans(in.size(), out.size());
+  const bool evaluated = DoEvaluate(in, out);
+  if (evaluated && !(out[0] <= out[1])) {
+    throw Error("[" + section() + "] (plugin " + plugin() + "): limits lo = " +
+                parse::Format(out[0]) + " and hi = " + parse::Format(out[1]) +
+                " are not ordered (lo must not exceed hi).");
+  }
+  return evaluated;
+}
+
+ChangeDetector::ChangeDetector(const Params& params) : Stage(Role::kChangeDetector, params) {
+  DeclareOutput(section() + ".active");
+}
+ChangeDetector::~ChangeDetector() = default;
+
+bool ChangeDetector::Update(std::span<const double> in, std::span<double> out) {
+  CheckSpans(in.size(), out.size());
+  const bool active = DoUpdate(in, out);
+  out[0] = active ? 1.0 : 0.0;
+  return active;
+}
+
+}  // namespace fdi

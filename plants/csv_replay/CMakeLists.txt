@@ -1,0 +1,1 @@
+fdi_add_plugin(csv_replay SOURCES csv_replay.cpp)

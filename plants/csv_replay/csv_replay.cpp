@@ -1,0 +1,119 @@
+// csv_replay: replays a recorded CSV file as a plant, so a chain runs on a user's own data.
+//
+// The file has a header row of channel names and one row per sample. An optional time column
+// (default `t`) gives the sample times: its first two rows set the sample period, and every later
+// row must keep it (a gap or a jitter beyond 1e-6 of the period is an error naming the line).
+// Without a time column, `sample_period` must be given. Columns named `fault_<name>` are
+// ground-truth fault flags (optional); every other column is a measured channel. The file is
+// streamed: memory does not grow with its length.
+
+#include <cmath>
+#include <optional>
+
+#include "fdi/csv.hpp"
+#include "fdi/plugin.hpp"
+
+namespace fdi::plugins {
+
+class CsvReplay final : public Plant {
+ public:
+  static void DeclareParams(ParamSchema& s) {
+    s.Required("file", ParamType::kPath, "", "The CSV file to replay (header row of channel names)");
+    s.Add("time_column", "t", "",
+          "Column with the sample times [s]; when the file has no such column, set sample_period");
+    s.Optional("sample_period", ParamType::kDouble, "s",
+               "Time between rows, when the file has no time column")
+        .Min(1e-9);
+    s.Add("channels", ParamType::kList, "", "",
+          "Columns to replay (default: all but the time column)");
+  }
+
+  explicit CsvReplay(const Params& p) : Plant(p), file_(p.GetPath("file")) {
+    CsvReader reader(file_);
+    time_column_ = reader.Column(p.GetString("time_column"));
+    std::vector<std::string> wanted = p.GetList("channels");
+    if (wanted.empty()) {
+      for (std::size_t c = 0; c < reader.header().size(); ++c) {
+        if (static_cast<int>(c) != time_column_) wanted.push_back(reader.header()[c]);
+      }
+    }
+    for (const auto& name : wanted) {
+      columns_.push_back(reader.RequireColumn(name, "[" + section() + "] channels"));
+      const bool flag = name.starts_with(kFaultFlagPrefix);
+      DeclareOutput(name, flag ? ChannelKind::kFaultFlag : ChannelKind::kMeasured);
+    }
+    row_.resize(reader.header().size());
+    if (time_column_ >= 0) {
+      if (p.Has("sample_period")) {
+        throw ConfigError("[" + section() + "]: '" + file_.string() + "' has a time column '" +
+                          p.GetString("time_column") +
+                          "', which sets the sample period; remove sample_period.");
+      }
+      if (!reader.Next(row_)) {
+        throw DataError("'" + file_.string() + "' has no data rows.");
+      }
+      start_time_ = row_[static_cast<std::size_t>(time_column_)];
+      if (!reader.Next(row_)) {
+        throw DataError("'" + file_.string() +
+                        "' has a single row: the sample period cannot be read from the time "
+                        "column; give sample_period and drop the time column from channels.");
+      }
+      period_ = row_[static_cast<std::size_t>(time_column_)] - start_time_;
+      if (!(period_ > 0.0)) {
+        throw DataError(file_.string() + ":3: time " +
+                        parse::Format(row_[static_cast<std::size_t>(time_column_)]) +
+                        " does not come after " + parse::Format(start_time_) + " on line 2.");
+      }
+    } else {
+      if (!p.Has("sample_period")) {
+        throw ConfigError("[" + section() + "]: '" + file_.string() + "' has no time column '" +
+                          p.GetString("time_column") + "'; set sample_period (the time between rows).");
+      }
+      period_ = p.GetDouble("sample_period");
+    }
+  }
+
+ private:
+  void DoStart(std::uint64_t /*seed*/) override {
+    reader_.reset();
+    reader_.emplace(file_);
+    k_ = 0;
+  }
+
+  bool DoStep(std::span<double> out) override {
+    if (!reader_->Next(row_)) return false;
+    if (time_column_ >= 0) {
+      const double t = row_[static_cast<std::size_t>(time_column_)];
+      const double expected = start_time_ + static_cast<double>(k_) * period_;
+      if (std::abs(t - expected) > 1e-6 * period_ + 1e-12 * std::abs(expected)) {
+        throw DataError(file_.string() + ":" + std::to_string(reader_->line()) + ": time " +
+                        parse::Format(t) + " breaks the sample period " + parse::Format(period_) +
+                        " s of the first rows (expected " + parse::Format(expected) +
+                        "); resample the recording to a fixed period.");
+      }
+    }
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      out[i] = row_[static_cast<std::size_t>(columns_[i])];
+    }
+    ++k_;
+    return true;
+  }
+
+  double DoSamplePeriod() const override { return period_; }
+  double DoStartTime() const override { return start_time_; }
+
+  std::filesystem::path file_;
+  int time_column_ = -1;
+  std::vector<int> columns_;
+  std::vector<double> row_;
+  double start_time_ = 0.0;
+  double period_ = 0.0;
+  std::optional<CsvReader> reader_;
+  std::int64_t k_ = 0;
+};
+
+}  // namespace fdi::plugins
+
+FDI_PLUGIN(fdi::plugins::CsvReplay, "1.0.0",
+           "Replays a recorded CSV (header of channel names; optional time and fault_<name> "
+           "columns) as a plant")

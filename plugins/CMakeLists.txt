@@ -1,0 +1,2 @@
+add_subdirectory(difference)
+add_subdirectory(linear)

@@ -1,0 +1,1 @@
+fdi_add_plugin(difference SOURCES difference.cpp)

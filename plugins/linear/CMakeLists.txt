@@ -1,0 +1,1 @@
+fdi_add_plugin(linear SOURCES linear.cpp)

@@ -1,0 +1,194 @@
+// linear: the affine least-squares estimator y = W x + b.
+//
+// Trained by linear least squares on fault-free data (complete orthogonal decomposition of
+// [X 1], so collinear inputs give the minimum-norm solution rather than a failure), saved as JSON
+// and exposed to thresholds as a one-layer network with identity activation.
+
+#include <Eigen/QR>
+#include <chrono>
+#include <cmath>
+
+#include "fdi/io.hpp"
+#include "fdi/plugin.hpp"
+
+namespace fdi::plugins {
+
+class Linear final : public Model {
+ public:
+  static constexpr const char* kFormat = "fdi.linear";
+  static constexpr int kFormatVersion = 1;
+
+  static void DeclareParams(ParamSchema& s) {
+    s.Required("inputs", ParamType::kList, "",
+               "Input channels, with delays if wanted: theta_m Y_m U_m[-25]");
+    s.Required("target", ParamType::kList, "", "The measured channel(s) the model learns");
+    s.Add("output", ParamType::kList, "", "",
+          "The estimate channel(s) it writes (default: <target>_hat)");
+  }
+
+  explicit Linear(const Params& p) : Model(p) {
+    for (const auto& in : p.GetList("inputs")) DeclareInput(in);
+    if (inputs().empty()) throw ConfigError("[" + section() + "]: inputs is empty.");
+    const auto targets = p.GetList("target");
+    auto outputs = p.GetList("output");
+    if (outputs.empty()) {
+      for (const auto& t : targets) outputs.push_back(t + "_hat");
+    }
+    if (targets.empty() || outputs.size() != targets.size()) {
+      throw ConfigError("[" + section() + "]: output names " + std::to_string(outputs.size()) +
+                        " channels for " + std::to_string(targets.size()) +
+                        " targets; give one per target.");
+    }
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      DeclareTarget(targets[i]);
+      DeclareOutput(outputs[i]);
+    }
+    const auto n_in = static_cast<Eigen::Index>(inputs().size());
+    const auto n_out = static_cast<Eigen::Index>(targets.size());
+    weights_ = Eigen::MatrixXd::Zero(n_out, n_in);
+    bias_ = Eigen::VectorXd::Zero(n_out);
+  }
+
+ private:
+  void DoPredict(std::span<const double> in, std::span<double> out) override {
+    const Eigen::Map<const Eigen::VectorXd> x(in.data(), static_cast<Eigen::Index>(in.size()));
+    Eigen::Map<Eigen::VectorXd> y(out.data(), static_cast<Eigen::Index>(out.size()));
+    y.noalias() = weights_ * x;
+    y += bias_;
+  }
+
+  bool DoTrainable() const override { return true; }
+  bool DoTrained() const override { return trained_; }
+
+  TrainSummary DoTrain(const TrainingSet& data) override {
+    const auto started = std::chrono::steady_clock::now();
+    const Eigen::Index n = data.inputs.rows();
+    Eigen::MatrixXd a(n, data.inputs.cols() + 1);
+    a << data.inputs, Eigen::VectorXd::Ones(n);
+    const Eigen::MatrixXd beta = a.completeOrthogonalDecomposition().solve(data.targets);
+    weights_ = beta.topRows(data.inputs.cols()).transpose();
+    bias_ = beta.bottomRows(1).transpose();
+    trained_ = true;
+    TrainSummary summary;
+    summary.stop_reason = "solved (linear least squares)";
+    summary.epochs = 1;
+    summary.train_mse = Mse(data.inputs, data.targets);
+    summary.validation_mse =
+        data.validation_inputs.rows() > 0 ? Mse(data.validation_inputs, data.validation_targets)
+                                          : summary.train_mse;
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (data.target_noise_std.size() > 0 && data.target_noise_std.minCoeff() > 0) {
+      const double var = data.target_noise_std.squaredNorm() /
+                         static_cast<double>(data.target_noise_std.size());
+      summary.details["validation_mse_over_noise_variance"] = summary.validation_mse / var;
+    }
+    report_ = summary;
+    return summary;
+  }
+
+  double Mse(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) const {
+    const Eigen::MatrixXd e = (x * weights_.transpose()).rowwise() + bias_.transpose() - y;
+    return e.squaredNorm() / static_cast<double>(e.size());
+  }
+
+  void DoSave(const std::filesystem::path& file) const override {
+    nlohmann::json j;
+    j["format"] = kFormat;
+    j["version"] = kFormatVersion;
+    j["inputs"] = nlohmann::json::array();
+    for (const auto& in : inputs()) j["inputs"].push_back(in.ToString());
+    j["targets"] = targets();
+    j["weights"] = nlohmann::json::array();
+    for (Eigen::Index r = 0; r < weights_.rows(); ++r) {
+      std::vector<double> row(weights_.cols());
+      for (Eigen::Index c = 0; c < weights_.cols(); ++c) row[static_cast<std::size_t>(c)] = weights_(r, c);
+      j["weights"].push_back(row);
+    }
+    j["bias"] = std::vector<double>(bias_.data(), bias_.data() + bias_.size());
+    j["training"] = {{"stop_reason", report_.stop_reason},
+                     {"train_mse", report_.train_mse},
+                     {"validation_mse", report_.validation_mse}};
+    WriteFileAtomically(file, j.dump(2) + "\n");
+  }
+
+  void DoLoad(const std::filesystem::path& file) override {
+    const std::string where = "model file '" + file.string() + "' of [" + section() + "]";
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(ReadTextFile(file));
+    } catch (const nlohmann::json::exception& e) {
+      throw DataError(where + " is not valid JSON: " + e.what());
+    }
+    try {
+      if (j.at("format") != kFormat) {
+        throw DataError(where + " has format '" + j.at("format").dump() + "', expected '" +
+                        kFormat + "'.");
+      }
+      if (j.at("version") != kFormatVersion) {
+        throw DataError(where + " has format version " + j.at("version").dump() +
+                        ", this plugin reads version " + std::to_string(kFormatVersion) + ".");
+      }
+      std::vector<std::string> expected;
+      for (const auto& in : inputs()) expected.push_back(in.ToString());
+      if (j.at("inputs").get<std::vector<std::string>>() != expected ||
+          j.at("targets").get<std::vector<std::string>>() != targets()) {
+        throw DataError(where + " was trained for inputs " + j.at("inputs").dump() +
+                        " and targets " + j.at("targets").dump() +
+                        ", which differ from the config's; retrain with `fdi train`.");
+      }
+      const auto rows = j.at("weights").get<std::vector<std::vector<double>>>();
+      const auto bias = j.at("bias").get<std::vector<double>>();
+      if (rows.size() != static_cast<std::size_t>(weights_.rows()) ||
+          bias.size() != static_cast<std::size_t>(bias_.size())) {
+        throw DataError(where + " has " + std::to_string(rows.size()) + " weight rows and " +
+                        std::to_string(bias.size()) + " biases; expected " +
+                        std::to_string(weights_.rows()) + " of each.");
+      }
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        if (rows[r].size() != static_cast<std::size_t>(weights_.cols())) {
+          throw DataError(where + ": weight row " + std::to_string(r + 1) + " has " +
+                          std::to_string(rows[r].size()) + " values; expected " +
+                          std::to_string(weights_.cols()) + ".");
+        }
+        for (std::size_t c = 0; c < rows[r].size(); ++c) {
+          weights_(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
+        }
+        bias_[static_cast<Eigen::Index>(r)] = bias[r];
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw DataError(where + " is malformed: " + e.what());
+    }
+    if (!weights_.allFinite() || !bias_.allFinite()) {
+      throw DataError(where + " holds a non-finite weight.");
+    }
+    trained_ = true;
+  }
+
+  const NetworkView* DoNetworkView() const override {
+    if (!trained_) return nullptr;
+    view_.inputs.clear();
+    for (const auto& in : inputs()) view_.inputs.push_back(in.ToString());
+    view_.outputs.clear();
+    for (const auto& out : outputs()) view_.outputs.push_back(out.name);
+    const auto n_in = weights_.cols();
+    const auto n_out = weights_.rows();
+    view_.input_offset = Eigen::VectorXd::Zero(n_in);
+    view_.input_scale = Eigen::VectorXd::Ones(n_in);
+    view_.output_offset = Eigen::VectorXd::Zero(n_out);
+    view_.output_scale = Eigen::VectorXd::Ones(n_out);
+    view_.layers = {DenseLayer{weights_, bias_, Activation::kIdentity}};
+    return &view_;
+  }
+
+  Eigen::MatrixXd weights_;
+  Eigen::VectorXd bias_;
+  bool trained_ = false;
+  TrainSummary report_;
+  mutable NetworkView view_;
+};
+
+}  // namespace fdi::plugins
+
+FDI_PLUGIN(fdi::plugins::Linear, "1.0.0",
+           "Affine least-squares estimator y = W x + b; trainable; one-layer network view")
