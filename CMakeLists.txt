@@ -27,6 +27,7 @@ include(FdiPlugin)
 if(FDI_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)
+  include(FdiTesting)
 endif()
 
 add_subdirectory(framework)

@@ -1,6 +1,7 @@
 #include "fdi/chain.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -181,8 +182,11 @@ struct Chain::Impl {
   std::vector<Slot> slots;
   std::vector<TestSlot> tests;
   std::vector<std::string> isolation_labels;
-  std::vector<std::pair<std::uint64_t, int>> signatures;  // alarm pattern -> label
+  std::vector<std::pair<std::uint64_t, int>> signatures;  // fault class signature -> label
   int unknown_label = -1;
+  int ambiguous_label = -1;
+
+  int Isolate(std::uint64_t pattern) const;
   Wiring main;
   Params run_params;
   Params train_params;
@@ -489,7 +493,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   w.history.resize(w.names.size());
 
   // Each fault's signature is the set of tests that list it; faults with equal signatures share
-  // a label ("a|b"); an alarm pattern that is no fault's signature is isolated as "unknown".
+  // a label ("a|b"). See Impl::Isolate for how an alarm pattern is matched to them.
   std::map<std::uint64_t, std::vector<std::string>> by_pattern;
   for (const auto& f : faults) {
     std::uint64_t pattern = 0;
@@ -506,6 +510,8 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   }
   impl->unknown_label = static_cast<int>(impl->isolation_labels.size());
   impl->isolation_labels.push_back("unknown");
+  impl->ambiguous_label = static_cast<int>(impl->isolation_labels.size());
+  impl->isolation_labels.push_back("ambiguous");
 
   return std::unique_ptr<Chain>(new Chain(std::move(impl)));
 }
@@ -778,6 +784,26 @@ void Chain::Impl::Calibrate() {
   for (auto& slot : slots) slot.stage->Reset();
 }
 
+// The alarm pattern p is explained by the fault classes whose signature contains it (every
+// alarmed test is one the fault sets off); of those, the most specific (fewest tests in its
+// signature) wins. No class: "unknown"; several equally specific: "ambiguous".
+int Chain::Impl::Isolate(std::uint64_t pattern) const {
+  if (pattern == 0) return -1;
+  int best = unknown_label;
+  int best_size = 65;
+  for (const auto& [signature, label] : signatures) {
+    if ((pattern & ~signature) != 0) continue;
+    const int size = std::popcount(signature);
+    if (size < best_size) {
+      best = label;
+      best_size = size;
+    } else if (size == best_size) {
+      best = ambiguous_label;
+    }
+  }
+  return best;
+}
+
 nlohmann::json Chain::calibration() const {
   nlohmann::json result = nlohmann::json::object();
   for (const auto& slot : impl_->slots) {
@@ -815,6 +841,8 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
                                     static_cast<std::size_t>(w.plant_count));
   bool was_blind = false;
   int was_isolated = -1;
+  std::uint64_t last_pattern = 0;
+  int last_isolated = -1;
   std::int64_t k = 0;
   std::size_t current = 0;  // the slot running, for error messages
   const auto started = std::chrono::steady_clock::now();
@@ -882,13 +910,11 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
         w.bus[static_cast<std::size_t>(test.alarm_channel)] = alarm ? 1.0 : 0.0;
         if (alarm) pattern |= test.bit;
       }
-      int isolated = -1;
-      if (pattern != 0) {
-        isolated = impl.unknown_label;
-        for (const auto& [signature, label] : impl.signatures) {
-          if (signature == pattern) isolated = label;
-        }
+      if (pattern != last_pattern) {
+        last_pattern = pattern;
+        last_isolated = impl.Isolate(pattern);
       }
+      const int isolated = last_isolated;
       if (outputs.events != nullptr) {
         if (blind != was_blind) {
           outputs.events->Write(k, t, blind ? "gate_closed" : "gate_open", "decision", "");

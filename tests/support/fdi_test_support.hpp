@@ -1,0 +1,67 @@
+#pragma once
+
+// Helpers shared by the tests: make a stage from INI text through the built-in plugin registry,
+// temporary folders, and small file helpers.
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "fdi/config.hpp"
+#include "fdi/loader.hpp"
+
+namespace fdi::testing {
+
+/// A fresh folder under /tmp, removed with everything in it when the object dies.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "fdi-test-XXXXXX").string();
+    const char* made = ::mkdtemp(pattern.data());
+    if (made == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = made;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void WriteText(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+}
+
+inline std::string ReadText(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+/// Creates the stage of `section` in INI `text` (which sets `plugin =`) from the plugins compiled
+/// into the test (FDI_STATIC_PLUGIN), with paths taken relative to `base_dir`.
+template <class T>
+Instance<T> MakeStage(const std::string& text, const std::string& section,
+                      const std::filesystem::path& base_dir = std::filesystem::current_path()) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  const Config config = Config::FromText(text, "test.ini", base_dir);
+  const auto plugin = loader.Open(config.Value(section, "plugin"));
+  const Params params = Resolve(config, section, plugin->schema(), plugin->name());
+  Instance<Stage> stage = plugin->Create(params);
+  T* typed = dynamic_cast<T*>(stage.get());
+  if (typed == nullptr) throw std::runtime_error("the stage has another role");
+  StageDeleter deleter = stage.get_deleter();
+  stage.release();
+  return Instance<T>(typed, std::move(deleter));
+}
+
+}  // namespace fdi::testing
