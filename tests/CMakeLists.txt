@@ -1,0 +1,64 @@
+# End-to-end and cross-plugin tests: the loader's failure catalogue, unloading, full chains, the
+# command line, the installed package with an out-of-tree plugin, and memory on long replays.
+
+# Test-only plugins live in their own folder, never on the default search path, never installed.
+set(FDI_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
+function(fdi_add_test_plugin name file registered)
+  add_library(fdi_test_plugin_${name} MODULE plugins/${file})
+  target_link_libraries(fdi_test_plugin_${name} PRIVATE fdi::fdi fdi_dev_flags)
+  target_compile_definitions(fdi_test_plugin_${name} PRIVATE FDI_PLUGIN_NAME="${registered}"
+                             ${ARGN})
+  set_target_properties(fdi_test_plugin_${name} PROPERTIES PREFIX "lib" OUTPUT_NAME fdi_${name}
+                        LIBRARY_OUTPUT_DIRECTORY ${FDI_TEST_PLUGIN_DIR})
+endfunction()
+fdi_add_test_plugin(thrower thrower.cpp thrower)
+fdi_add_test_plugin(bad_abi bad_abi.cpp bad_abi FDI_ABI_VERSION=999)
+fdi_add_test_plugin(misnamed misnamed.cpp something_else)
+fdi_add_test_plugin(bad_fingerprint bad_fingerprint.cpp bad_fingerprint)
+add_library(fdi_test_plugin_no_symbol MODULE plugins/no_symbol.cpp)
+set_target_properties(fdi_test_plugin_no_symbol PROPERTIES PREFIX "lib" OUTPUT_NAME fdi_no_symbol
+                      LIBRARY_OUTPUT_DIRECTORY ${FDI_TEST_PLUGIN_DIR})
+set(FDI_TEST_PLUGINS fdi_test_plugin_thrower fdi_test_plugin_bad_abi fdi_test_plugin_misnamed
+    fdi_test_plugin_bad_fingerprint fdi_test_plugin_no_symbol)
+set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_difference
+    fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum)
+
+add_executable(fdi_loader_test loader_test.cpp)
+target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+target_include_directories(fdi_loader_test PRIVATE support)
+target_compile_definitions(fdi_loader_test PRIVATE
+  FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SHIPPED_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}")
+add_dependencies(fdi_loader_test ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS})
+gtest_discover_tests(fdi_loader_test DISCOVERY_TIMEOUT 60)
+
+add_executable(fdi_chain_test chain_test.cpp)
+target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gtest_main fdi_dev_flags
+  fdi_csv_replay_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
+  fdi_two_sided_cusum_builtin)
+target_include_directories(fdi_chain_test PRIVATE support)
+gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
+
+add_executable(fdi_cli_test cli_test.cpp)
+target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+target_include_directories(fdi_cli_test PRIVATE support)
+target_compile_definitions(fdi_cli_test PRIVATE FDI_EXE="$<TARGET_FILE:fdi_cli>"
+  FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(fdi_cli_test fdi_cli ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS})
+gtest_discover_tests(fdi_cli_test DISCOVERY_TIMEOUT 60)
+
+# Peak memory of a child process, for the long-replay test.
+add_executable(fdi_peak_rss tools/peak_rss.cpp)
+add_test(NAME ReplayMemoryIsFlat
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_flat_test.sh $<TARGET_FILE:fdi_cli>
+                 $<TARGET_FILE:fdi_peak_rss> ${CMAKE_CURRENT_BINARY_DIR}/memory 2000000)
+
+# The installed package: install this build to a temporary prefix, build the out-of-tree plugin
+# against it with find_package(fdi), load it with the installed fdi. Not under the sanitizers
+# (an uninstrumented plugin in an instrumented host tells nothing).
+if(NOT FDI_SANITIZE)
+  add_test(NAME OutOfTreePluginBuildsAgainstInstall
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_test.sh ${CMAKE_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR}/examples/out_of_tree_plugin
+                   ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree ${CMAKE_GENERATOR})
+  set_tests_properties(OutOfTreePluginBuildsAgainstInstall PROPERTIES TIMEOUT 600)
+endif()

@@ -1,1 +1,2 @@
 fdi_add_plugin(fixed_threshold SOURCES fixed_threshold.cpp)
+fdi_add_plugin_test(fixed_threshold SOURCES fixed_threshold_test.cpp)

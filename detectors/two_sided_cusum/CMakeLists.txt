@@ -1,1 +1,2 @@
 fdi_add_plugin(two_sided_cusum SOURCES two_sided_cusum.cpp)
+fdi_add_plugin_test(two_sided_cusum SOURCES two_sided_cusum_test.cpp)

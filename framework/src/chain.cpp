@@ -125,7 +125,7 @@ struct TestSlot {
   int alarm_channel = -1;
   std::uint64_t bit = 0;
   // run state
-  bool gate_was_open = false;  // the gate was open at every sample since the last evaluation
+  bool open_since_evaluation = true;  // gate open at every sample since the last evaluation
   bool alarm = false;
 };
 
@@ -342,7 +342,21 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   // algorithm; among stages that may run, the earlier role and then config order go first).
   std::map<std::string, std::size_t> writer;
   for (std::size_t s = 0; s < unordered.size(); ++s) {
-    for (const auto& out : unordered[s].stage->outputs()) writer.emplace(out.name, s);
+    for (const auto& out : unordered[s].stage->outputs()) {
+      std::string first;
+      if (out.name == "t") first = "the chain (time)";
+      for (const auto& p : impl->plant->outputs()) {
+        if (p.name == out.name) first = Describe(*impl->plant);
+      }
+      if (auto it = writer.find(out.name); it != writer.end()) {
+        first = Describe(*unordered[it->second].stage);
+      }
+      if (!first.empty()) {
+        throw ConfigError(Describe(*unordered[s].stage) + " writes channel '" + out.name +
+                          "', which " + first + " writes already: every channel has one writer.");
+      }
+      writer.emplace(out.name, s);
+    }
   }
   std::vector<std::set<std::size_t>> needs(unordered.size());
   for (std::size_t s = 0; s < unordered.size(); ++s) {
@@ -822,7 +836,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   for (auto& slot : impl.slots) slot.stage->Reset();
   for (auto& t : impl.tests) {
     t.alarm = false;
-    t.gate_was_open = false;
+    t.open_since_evaluation = true;
   }
   std::vector<int> fault_channels;
   std::vector<std::string> fault_names;
@@ -884,24 +898,22 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
         bool gate_open = true;
         for (const int g : test.gates) gate_open = gate_open && w.bus[static_cast<std::size_t>(g)] == 0.0;
         blind = blind || !gate_open;
+        // A threshold judges at its evaluations, and only when the gate was open at every
+        // sample since the previous one (the paper's window rule); a detector judges at each
+        // sample. Nothing alarms while the gate is closed or during warm-up.
+        const bool judging = gate_open && !warmup;
+        test.open_since_evaluation = test.open_since_evaluation && judging;
         bool alarm = test.alarm;
-        if (warmup || !gate_open) {
-          alarm = false;
-          test.gate_was_open = false;
-        } else if (test.threshold_slot >= 0) {
+        if (test.threshold_slot >= 0) {
           if (impl.slots[static_cast<std::size_t>(test.threshold_slot)].flag) {
             const double r = w.bus[static_cast<std::size_t>(test.residual)];
-            alarm = test.gate_was_open && (r < w.bus[static_cast<std::size_t>(test.lo)] ||
-                                           r > w.bus[static_cast<std::size_t>(test.hi)]);
-            test.gate_was_open = true;
+            alarm = test.open_since_evaluation && (r < w.bus[static_cast<std::size_t>(test.lo)] ||
+                                                   r > w.bus[static_cast<std::size_t>(test.hi)]);
+            test.open_since_evaluation = true;
           }
+          alarm = alarm && judging;
         } else {
-          alarm = w.bus[static_cast<std::size_t>(test.detector)] != 0.0;
-        }
-        // A threshold evaluated every sample needs no open window before it: judge at once.
-        if (!warmup && gate_open && test.threshold_slot >= 0 && !test.alarm && !alarm &&
-            impl.slots[static_cast<std::size_t>(test.threshold_slot)].flag) {
-          // (covered above; nothing to add)
+          alarm = judging && w.bus[static_cast<std::size_t>(test.detector)] != 0.0;
         }
         if (alarm != test.alarm && outputs.events != nullptr) {
           outputs.events->Write(k, t, alarm ? "alarm_on" : "alarm_off", test.spec.section, "");

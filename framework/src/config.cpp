@@ -64,8 +64,10 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
   std::string section;
   std::istringstream in{std::string(text)};
   std::string raw;
+  std::string normalized;  // the text Program_options reads: headers written as [name]
   int number = 0;
   while (std::getline(in, raw)) {
+    normalized += raw + "\n";
     ++number;
     const std::string line = StripComment(raw);
     const std::string where = name + ":" + std::to_string(number);
@@ -77,6 +79,8 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
         throw ConfigError(where + ": '" + section +
                           "' is not a valid section name (letters, digits, '_', '-' and '.').");
       }
+      normalized.resize(normalized.size() - raw.size() - 1);
+      normalized += "[" + section + "]\n";
       if (!section_lines.contains(section)) {
         section_lines[section] = number;
         section_order.push_back(section);
@@ -98,7 +102,7 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
   }
 
   // Pass 2: Program_options parses the values; options come back in file order.
-  std::istringstream stream{std::string(text)};
+  std::istringstream stream{normalized};
   po::parsed_options parsed(nullptr);
   try {
     parsed = po::parse_config_file(stream, po::options_description(), true);
@@ -153,6 +157,9 @@ void Config::Override(std::string_view assignment) {
                       "' is not section.key (for example model.speed.hidden).");
   }
   const std::string key = full.substr(dot + 1);
+  if (text.find('#', eq) != std::string::npos) {
+    throw ConfigError(origin + ": a value cannot hold '#', which starts a comment in an INI file.");
+  }
   ConfigSection& s = Section(full.substr(0, dot), origin);
   std::erase_if(s.entries, [&](const ConfigEntry& e) { return e.key == key; });
   s.entries.push_back(ConfigEntry{key, parse::Trim(std::string_view(text).substr(eq + 1)), origin,
@@ -258,7 +265,10 @@ std::string ToIni(const std::vector<Params>& sections) {
     text += "[" + params.section() + "]\n";
     if (!params.plugin().empty()) text += "plugin = " + params.plugin() + "\n";
     for (const auto& [key, values] : params.values()) {
-      for (const auto& value : values) text += key + " = " + value + "\n";
+      // An empty value is the default of a key that was not set: leave it out, as the user did.
+      for (const auto& value : values) {
+        if (!value.empty()) text += key + " = " + value + "\n";
+      }
     }
   }
   return text;

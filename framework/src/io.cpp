@@ -46,6 +46,8 @@ void WriteFileAtomically(const fs::path& file, std::string_view content) {
 }
 
 std::string ReadTextFile(const fs::path& file) {
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) throw DataError("'" + file.string() + "' is a folder, not a file.");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw DataError("Cannot open '" + file.string() + "': " + Errno() + ".");
   std::ostringstream text;
@@ -54,8 +56,17 @@ std::string ReadTextFile(const fs::path& file) {
   return text.str();
 }
 
+namespace {
+// `runs/x/` names the folder `runs/x`.
+fs::path FolderName(fs::path target) {
+  target = target.lexically_normal();
+  if (!target.has_filename() && target.has_parent_path()) target = target.parent_path();
+  return target;
+}
+}  // namespace
+
 RunFolder::RunFolder(fs::path target, bool force)
-    : target_(std::move(target)), staging_(Sibling(target_, "partial")), force_(force) {
+    : target_(FolderName(std::move(target))), staging_(Sibling(target_, "partial")), force_(force) {
   std::error_code ec;
   if (fs::exists(target_, ec) && !force_) {
     throw ConfigError("The run folder '" + target_.string() +

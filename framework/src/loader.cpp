@@ -143,7 +143,8 @@ PluginLoader::PluginLoader(const std::vector<std::string>& plugin_path, bool use
   if (use_environment) {
     if (const char* env = std::getenv("FDI_PLUGIN_PATH")) add(env, "FDI_PLUGIN_PATH");
   }
-  const fs::path self = boost::dll::this_line_location();
+  std::error_code ec;
+  const fs::path self = fs::weakly_canonical(boost::dll::this_line_location(), ec);
   search_path_.push_back({self.parent_path() / "fdi" / "plugins", "install dir"});
   search_path_.push_back({fs::path(FDI_BUILD_PLUGIN_DIR), "build tree"});
 }

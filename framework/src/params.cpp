@@ -34,7 +34,9 @@ std::optional<double> Double(std::string_view text) {
   const std::string t = Trim(text);
   if (t.empty()) return std::nullopt;
   const char* begin = t.data();
-  if (*begin == '+') ++begin;
+  if (*begin == '+' && ++begin != t.data() + t.size() && (*begin == '-' || *begin == '+')) {
+    return std::nullopt;
+  }
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(begin, t.data() + t.size(), value);
   if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(value)) {
@@ -47,7 +49,9 @@ std::optional<std::int64_t> Int(std::string_view text) {
   const std::string t = Trim(text);
   if (t.empty()) return std::nullopt;
   const char* begin = t.data();
-  if (*begin == '+') ++begin;
+  if (*begin == '+' && ++begin != t.data() + t.size() && (*begin == '-' || *begin == '+')) {
+    return std::nullopt;
+  }
   std::int64_t value = 0;
   const auto [ptr, ec] = std::from_chars(begin, t.data() + t.size(), value);
   if (ec != std::errc() || ptr != t.data() + t.size()) return std::nullopt;

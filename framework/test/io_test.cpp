@@ -1,1 +1,367 @@
+#include "fdi/io.hpp"
+
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "fdi/error.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+// A fresh directory under /tmp, removed with everything in it at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = "/tmp/fdi_io_test_XXXXXX";
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  fs::path operator/(const std::string& name) const { return path_ / name; }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// The names in `dir`, sorted (hidden ones included).
+std::vector<std::string> Names(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// Every path below `dir`, relative to it, sorted.
+std::vector<std::string> Tree(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    names.push_back(entry.path().lexically_relative(dir).string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string Slurp(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void Put(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+}
+
+// A binary string of every byte value, in a random order (fixed seed).
+std::string Bytes(std::size_t size, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::string text(size, '\0');
+  for (char& c : text) c = static_cast<char>(byte(rng));
+  return text;
+}
+
+// ---- WriteFileAtomically ---------------------------------------------------------------------
+
+TEST(Io, WriteFileAtomicallyWritesContent) {
+  TempDir dir;
+  const std::string content = "line 1\r\nline 2\n" + std::string(1, '\0') + Bytes(70000, 1);
+  WriteFileAtomically(dir / "out.bin", content);
+  EXPECT_EQ(Slurp(dir / "out.bin"), content);
+}
+
+TEST(Io, WriteFileAtomicallyWritesEmptyContent) {
+  TempDir dir;
+  WriteFileAtomically(dir / "empty.txt", "");
+  ASSERT_TRUE(fs::is_regular_file(dir / "empty.txt"));
+  EXPECT_EQ(fs::file_size(dir / "empty.txt"), 0u);
+}
+
+TEST(Io, WriteFileAtomicallyReplacesExistingFile) {
+  TempDir dir;
+  Put(dir / "out.txt", std::string(1000, 'o'));
+  WriteFileAtomically(dir / "out.txt", "new");
+  EXPECT_EQ(Slurp(dir / "out.txt"), "new");
+}
+
+TEST(Io, WriteFileAtomicallyLeavesNoTemporaryFile) {
+  TempDir dir;
+  WriteFileAtomically(dir / "out.txt", "a");
+  WriteFileAtomically(dir / "out.txt", "b");
+  WriteFileAtomically(dir / "other.txt", "c");
+  EXPECT_THAT(Names(dir.path()), ElementsAre("other.txt", "out.txt"));
+}
+
+TEST(Io, WriteFileAtomicallyInMissingDirectoryThrowsRunErrorNamingFile) {
+  TempDir dir;
+  const fs::path file = dir / "missing/out.txt";
+  try {
+    WriteFileAtomically(file, "x");
+    FAIL() << "expected a RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + file.string() + "'"));
+  }
+  EXPECT_TRUE(Names(dir.path()).empty());
+}
+
+TEST(Io, WriteFileAtomicallyOverAFolderThrowsAndLeavesNoTemporary) {
+  TempDir dir;
+  fs::create_directory(dir / "folder");
+  const fs::path file = dir / "folder";
+  try {
+    WriteFileAtomically(file, "x");
+    FAIL() << "expected a RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + file.string() + "'"));
+  }
+  EXPECT_THAT(Names(dir.path()), ElementsAre("folder"));
+  EXPECT_TRUE(fs::is_directory(dir / "folder"));
+}
+
+// ---- ReadTextFile ----------------------------------------------------------------------------
+
+TEST(Io, ReadTextFileReadsWholeFileExactly) {
+  TempDir dir;
+  const std::string content = "a\r\nb\n" + std::string(3, '\0') + Bytes(200000, 2);
+  Put(dir / "in.bin", content);
+  EXPECT_EQ(ReadTextFile(dir / "in.bin"), content);
+}
+
+TEST(Io, ReadTextFileReadsEmptyFile) {
+  TempDir dir;
+  Put(dir / "empty.txt", "");
+  EXPECT_EQ(ReadTextFile(dir / "empty.txt"), "");
+}
+
+TEST(Io, ReadTextFileOfMissingFileThrowsDataErrorNamingIt) {
+  TempDir dir;
+  const fs::path file = dir / "absent.csv";
+  try {
+    ReadTextFile(file);
+    FAIL() << "expected a DataError";
+  } catch (const DataError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + file.string() + "'"));
+  }
+}
+
+TEST(Io, ReadTextFileOfFolderThrowsDataError) {
+  TempDir dir;
+  std::string text;
+  try {
+    text = ReadTextFile(dir.path());
+  } catch (const DataError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + dir.path().string() + "'"));
+    return;
+  }
+  ADD_FAILURE() << "ReadTextFile of a folder returned '" << text << "' instead of throwing";
+}
+
+// ---- RunFolder -------------------------------------------------------------------------------
+
+TEST(Io, RunFolderRefusesExistingTargetWithoutForce) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  fs::create_directory(target);
+  Put(target / "old.txt", "old");
+  try {
+    RunFolder folder(target, false);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
+    EXPECT_THAT(e.what(), HasSubstr("--force"));
+  }
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+  EXPECT_THAT(Tree(target), ElementsAre("old.txt"));
+  EXPECT_EQ(Slurp(target / "old.txt"), "old");
+}
+
+TEST(Io, RunFolderWritesToStagingAndTargetAppearsAtCommit) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  RunFolder folder(target, false);
+  EXPECT_EQ(folder.target(), target);
+  const fs::path file = folder.File("result.csv");
+  EXPECT_EQ(file.filename(), "result.csv");
+  EXPECT_NE(file.parent_path(), target);
+  EXPECT_EQ(file.parent_path().parent_path(), dir.path()) << "staging is a sibling of the target";
+  WriteFileAtomically(file, "t,x\n");
+  WriteFileAtomically(folder.File("config.ini"), "[run]\n");
+  EXPECT_FALSE(fs::exists(target));
+  EXPECT_TRUE(fs::is_regular_file(file));
+
+  folder.Commit();
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+  EXPECT_THAT(Tree(target), ElementsAre("config.ini", "result.csv"));
+  EXPECT_EQ(Slurp(target / "result.csv"), "t,x\n");
+  EXPECT_FALSE(fs::exists(file.parent_path()));
+}
+
+TEST(Io, RunFolderCreatesMissingParents) {
+  TempDir dir;
+  const fs::path target = dir / "a/b/run";
+  {
+    RunFolder folder(target, false);
+    WriteFileAtomically(folder.File("x.txt"), "x");
+    folder.Commit();
+  }
+  EXPECT_EQ(Slurp(target / "x.txt"), "x");
+  EXPECT_THAT(Names(dir / "a/b"), ElementsAre("run"));
+}
+
+TEST(Io, RunFolderWithoutCommitLeavesNoTargetAndNoStaging) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  {
+    RunFolder folder(target, false);
+    WriteFileAtomically(folder.File("partial.csv"), "t\n1\n");
+    ASSERT_FALSE(Names(dir.path()).empty()) << "the staging folder exists while writing";
+  }
+  EXPECT_TRUE(Names(dir.path()).empty());
+}
+
+TEST(Io, RunFolderUnwoundByExceptionLeavesNoTargetAndNoStaging) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  EXPECT_THROW(
+      {
+        RunFolder folder(target, false);
+        WriteFileAtomically(folder.File("partial.csv"), "t\n");
+        throw RunError("a stage failed");
+      },
+      RunError);
+  EXPECT_TRUE(Names(dir.path()).empty());
+}
+
+TEST(Io, RunFolderForceReplacesExistingFolderOnlyAtCommit) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  fs::create_directories(target / "sub");
+  Put(target / "old.txt", "old");
+  Put(target / "sub/deep.txt", "deep");
+  Put(target / "same.txt", "before");
+
+  RunFolder folder(target, true);
+  WriteFileAtomically(folder.File("new.txt"), "new");
+  WriteFileAtomically(folder.File("same.txt"), "after");
+  // Until Commit the old run is untouched.
+  EXPECT_THAT(Tree(target), ElementsAre("old.txt", "same.txt", "sub", "sub/deep.txt"));
+  EXPECT_EQ(Slurp(target / "same.txt"), "before");
+
+  folder.Commit();
+  EXPECT_THAT(Tree(target), ElementsAre("new.txt", "same.txt"));
+  EXPECT_EQ(Slurp(target / "same.txt"), "after");
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+}
+
+TEST(Io, RunFolderForceWithoutCommitKeepsTheOldFolder) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  fs::create_directory(target);
+  Put(target / "old.txt", "old");
+  {
+    RunFolder folder(target, true);
+    WriteFileAtomically(folder.File("new.txt"), "new");
+  }
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+  EXPECT_THAT(Tree(target), ElementsAre("old.txt"));
+}
+
+TEST(Io, RunFolderForceOnMissingTargetCreatesIt) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  RunFolder folder(target, true);
+  WriteFileAtomically(folder.File("a.txt"), "a");
+  folder.Commit();
+  EXPECT_THAT(Tree(target), ElementsAre("a.txt"));
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+}
+
+TEST(Io, RunFolderRefusesRegularFileTarget) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  Put(target, "a file");
+  try {
+    RunFolder folder(target, false);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
+  }
+  EXPECT_EQ(Slurp(target), "a file");
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+}
+
+TEST(Io, RunFolderForceRefusesRegularFileTarget) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  Put(target, "a file");
+  try {
+    RunFolder folder(target, true);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
+    EXPECT_THAT(e.what(), HasSubstr("not a folder"));
+  }
+  EXPECT_EQ(Slurp(target), "a file");
+  EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
+}
+
+TEST(Io, RunFolderCommitKeepsResultsWhenTargetAppeared) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  RunFolder folder(target, false);
+  const fs::path file = folder.File("result.csv");
+  WriteFileAtomically(file, "r");
+  fs::create_directory(target);  // Another run took the name meanwhile.
+  try {
+    folder.Commit();
+    FAIL() << "expected a RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
+    EXPECT_THAT(e.what(), HasSubstr("'" + file.parent_path().string() + "'"));
+  }
+  EXPECT_TRUE(fs::is_empty(target));
+  EXPECT_EQ(Slurp(file), "r");
+}
+
+TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
+  TempDir dir;
+  const fs::path target = dir.path().string() + "/run/";
+  bool committed = true;
+  std::string why;
+  try {
+    RunFolder folder(target, false);
+    WriteFileAtomically(folder.File("a.txt"), "a");
+    folder.Commit();
+  } catch (const Error& e) {
+    committed = false;
+    why = e.what();
+  }
+  const bool clean = committed && fs::is_directory(dir / "run") &&
+                     Tree(dir / "run") == std::vector<std::string>{"a.txt"} &&
+                     Names(dir.path()) == std::vector<std::string>{"run"};
+  ASSERT_TRUE(clean) << why;
+  EXPECT_EQ(Slurp(dir / "run/a.txt"), "a");
+}
+
+}  // namespace
+}  // namespace fdi

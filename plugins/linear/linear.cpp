@@ -145,6 +145,8 @@ class Linear final : public Model {
                         std::to_string(bias.size()) + " biases; expected " +
                         std::to_string(weights_.rows()) + " of each.");
       }
+      // Read into locals: a file that fails a check leaves the model as it was.
+      Eigen::MatrixXd weights(weights_.rows(), weights_.cols());
       for (std::size_t r = 0; r < rows.size(); ++r) {
         if (rows[r].size() != static_cast<std::size_t>(weights_.cols())) {
           throw DataError(where + ": weight row " + std::to_string(r + 1) + " has " +
@@ -152,15 +154,18 @@ class Linear final : public Model {
                           std::to_string(weights_.cols()) + ".");
         }
         for (std::size_t c = 0; c < rows[r].size(); ++c) {
-          weights_(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
+          weights(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
         }
-        bias_[static_cast<Eigen::Index>(r)] = bias[r];
       }
+      const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(
+          bias.data(), static_cast<Eigen::Index>(bias.size()));
+      if (!weights.allFinite() || !b.allFinite()) {
+        throw DataError(where + " holds a non-finite weight.");
+      }
+      weights_ = weights;
+      bias_ = b;
     } catch (const nlohmann::json::exception& e) {
       throw DataError(where + " is malformed: " + e.what());
-    }
-    if (!weights_.allFinite() || !bias_.allFinite()) {
-      throw DataError(where + " holds a non-finite weight.");
     }
     trained_ = true;
   }

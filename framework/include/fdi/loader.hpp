@@ -16,11 +16,15 @@
 namespace fdi {
 
 /// Deleter of every plugin-made object: it holds the library, so the library stays mapped until
-/// the last instance made from it is destroyed (members are destroyed after the call, so the
-/// object's destructor runs while its code is still loaded).
+/// the last instance made from it is destroyed. The object is deleted first (its destructor is
+/// plugin code), then the deleter lets go of the library at once, so an emptied `Instance`
+/// (after reset()) keeps nothing loaded.
 struct StageDeleter {
-  std::shared_ptr<const void> library;
-  void operator()(Stage* stage) const noexcept { delete stage; }
+  mutable std::shared_ptr<const void> library;
+  void operator()(Stage* stage) const noexcept {
+    delete stage;
+    library.reset();
+  }
 };
 
 template <class T>

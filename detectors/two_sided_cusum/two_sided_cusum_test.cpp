@@ -1,0 +1,306 @@
+// Tests of two_sided_cusum: the recursion against a hand-written reference, detection delays
+// computed by hand, restart, calibration against a two-pass mean and standard deviation, and the
+// config checks.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fdi/config.hpp"
+#include "fdi/error.hpp"
+#include "fdi/loader.hpp"
+#include "fdi/stage.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+using ::fdi::testing::MakeStage;
+using ::testing::HasSubstr;
+
+std::string Ini(const std::string& keys) {
+  return "[detector.c]\nplugin = two_sided_cusum\ninput = r\n" + keys;
+}
+
+Instance<ChangeDetector> MakeCusum(const std::string& keys) {
+  return MakeStage<ChangeDetector>(Ini(keys), "detector.c");
+}
+
+struct Out {
+  bool active;
+  double flag;  // out[0], written by the base
+  double g_pos;
+  double g_neg;
+};
+
+Out Update(ChangeDetector& d, double x) {
+  std::vector<double> out(d.outputs().size(), std::numeric_limits<double>::quiet_NaN());
+  const bool active = d.Update(std::span<const double>(&x, 1), out);
+  return {active, out[0], out[1], out[2]};
+}
+
+template <class F>
+std::string ErrorOf(F&& action) {
+  try {
+    action();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void Calibrate(ChangeDetector& d, const std::vector<double>& x) {
+  for (const double v : x) d.ObserveCalibration(std::span<const double>(&v, 1));
+  d.FinishCalibration();
+}
+
+std::vector<double> Gaussian(std::size_t n, double mean, double sigma, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(mean, sigma);
+  std::vector<double> x(n);
+  for (auto& v : x) v = normal(rng);
+  return x;
+}
+
+// Page's two-sided CUSUM as in Basseville and Nikiforov (1993), sect. 2.2.
+struct ReferenceCusum {
+  double mu0, nu, h;
+  double gp = 0.0, gn = 0.0;
+  bool Step(double x) {
+    gp = std::max(0.0, gp + (x - mu0) - nu);
+    gn = std::max(0.0, gn - (x - mu0) - nu);
+    return gp > h || gn > h;
+  }
+};
+
+TEST(TwoSidedCusum, DeclaresActiveAndBothSums) {
+  const auto d = MakeCusum("target = 0\n");
+  ASSERT_EQ(d->outputs().size(), 3u);
+  EXPECT_EQ(d->outputs()[0].name, "detector.c.active");
+  EXPECT_EQ(d->outputs()[1].name, "detector.c.g_pos");
+  EXPECT_EQ(d->outputs()[2].name, "detector.c.g_neg");
+  ASSERT_EQ(d->inputs().size(), 1u);
+  EXPECT_EQ(d->inputs()[0], (ChannelRef{"r", 0}));
+}
+
+TEST(TwoSidedCusum, RecursionMatchesReference) {
+  const auto d = MakeCusum("target = 0.3\ndrift = 0.25\nthreshold = 3\n");
+  EXPECT_FALSE(d->needs_calibration());
+  d->Prepare(0.01);
+  ReferenceCusum ref{0.3, 0.25, 3.0};
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  int alarms = 0;
+  for (int k = 0; k < 20000; ++k) {
+    // In-control stretches with shifted ones, so both sums rise and fall.
+    const double shift = (k / 1000) % 3 == 1 ? 0.8 : ((k / 1000) % 3 == 2 ? -0.6 : 0.0);
+    const double x = 0.3 + shift + noise(rng);
+    const bool expected = ref.Step(x);
+    const Out o = Update(*d, x);
+    ASSERT_NEAR(o.g_pos, ref.gp, 1e-12) << "sample " << k;
+    ASSERT_NEAR(o.g_neg, ref.gn, 1e-12) << "sample " << k;
+    ASSERT_EQ(o.active, expected) << "sample " << k;
+    ASSERT_EQ(o.flag, expected ? 1.0 : 0.0);
+    alarms += expected ? 1 : 0;
+  }
+  EXPECT_GT(alarms, 0);
+}
+
+TEST(TwoSidedCusum, RecursionWithRestartMatchesReference) {
+  const auto d = MakeCusum("target = -1\ndrift = 0.1\nthreshold = 2\nrestart = true\n");
+  ReferenceCusum ref{-1.0, 0.1, 2.0};
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> noise(-1.0, 0.5);
+  int alarms = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double x = noise(rng);
+    const bool expected = ref.Step(x);
+    const Out o = Update(*d, x);
+    // The reported sums are those that decided; the restart applies to the next sample.
+    ASSERT_NEAR(o.g_pos, ref.gp, 1e-12) << "sample " << k;
+    ASSERT_NEAR(o.g_neg, ref.gn, 1e-12) << "sample " << k;
+    ASSERT_EQ(o.active, expected) << "sample " << k;
+    if (expected) {
+      ref.gp = 0.0;
+      ref.gn = 0.0;
+      ++alarms;
+    }
+  }
+  EXPECT_GT(alarms, 0);
+}
+
+// Index (from the step) of the first active sample for a noise-free step of size `step` at
+// sample 100, or -1.
+int FirstAlarmAfterStep(ChangeDetector& d, double mu0, double step) {
+  for (int k = 0; k < 100; ++k) {
+    if (Update(d, mu0).active) return -1;
+  }
+  for (int j = 1; j <= 1000; ++j) {
+    if (Update(d, mu0 + step).active) return j;
+  }
+  return -1;
+}
+
+TEST(TwoSidedCusum, UpwardStepIsDetectedAfterTheComputedDelay) {
+  // Each step sample adds d - nu = 1.3 - 0.5 = 0.8 to g+; g+ = 0.8 j exceeds h = 5 first at
+  // j = floor(5 / 0.8) + 1 = 7.
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\n");
+  EXPECT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
+}
+
+TEST(TwoSidedCusum, DownwardStepIsDetectedAfterTheComputedDelay) {
+  // g- grows by 2.5 - 0.5 = 2 per sample around mu0 = 10: 2 j > 7 first at j = 4.
+  const auto d = MakeCusum("target = 10\ndrift = 0.5\nthreshold = 7\n");
+  EXPECT_EQ(FirstAlarmAfterStep(*d, 10.0, -2.5), 4);
+}
+
+TEST(TwoSidedCusum, SumsStayAtZeroInControl) {
+  const auto d = MakeCusum("target = 2\ndrift = 0.5\n");
+  for (int k = 0; k < 100; ++k) {
+    const Out o = Update(*d, 2.0 + ((k % 2) != 0 ? 0.4 : -0.4));
+    ASSERT_EQ(o.g_pos, 0.0);
+    ASSERT_EQ(o.g_neg, 0.0);
+    ASSERT_FALSE(o.active);
+  }
+}
+
+TEST(TwoSidedCusum, StepSmallerThanTheDriftIsNeverDetected) {
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\n");
+  EXPECT_EQ(FirstAlarmAfterStep(*d, 0.0, 0.5), -1);
+}
+
+TEST(TwoSidedCusum, WithoutRestartStaysActiveOnASustainedStep) {
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\n");
+  ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
+  for (int j = 8; j <= 100; ++j) ASSERT_TRUE(Update(*d, 1.3).active) << j;
+}
+
+TEST(TwoSidedCusum, RestartGivesOneActiveSamplePerDetection) {
+  // After each alarm both sums restart at 0, so a sustained step of 1.3 (0.8 per sample over
+  // nu = 0.5) alarms every 7 samples, one sample each time.
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\nrestart = true\n");
+  std::vector<int> alarms;
+  for (int j = 1; j <= 700; ++j) {
+    if (Update(*d, 1.3).active) alarms.push_back(j);
+  }
+  ASSERT_EQ(alarms.size(), 100u);
+  for (std::size_t i = 0; i < alarms.size(); ++i) {
+    EXPECT_EQ(alarms[i], 7 * static_cast<int>(i + 1));
+  }
+}
+
+TEST(TwoSidedCusum, ResetClearsTheSums) {
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 100\n");
+  for (int k = 0; k < 10; ++k) Update(*d, 3.5);  // g+ = 30
+  d->Reset();
+  const Out o = Update(*d, 1.5);
+  EXPECT_EQ(o.g_pos, 1.0);  // 0 + 1.5 - 0.5, not 31
+  EXPECT_EQ(o.g_neg, 0.0);
+}
+
+TEST(TwoSidedCusum, CalibrationSetsMu0AndSigmaUnits) {
+  const auto d = MakeCusum("drift = 1\nthreshold = 10\nscale = sigma\n");
+  ASSERT_TRUE(d->needs_calibration());
+  const std::vector<double> x = Gaussian(5000, 2.0, 0.5, 23);
+  Calibrate(*d, x);
+  EXPECT_FALSE(d->needs_calibration());
+
+  double sum = 0.0;
+  for (const double v : x) sum += v;
+  const double mean = sum / static_cast<double>(x.size());
+  double squares = 0.0;
+  for (const double v : x) squares += (v - mean) * (v - mean);
+  const double sigma = std::sqrt(squares / static_cast<double>(x.size() - 1));
+
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("samples").get<int>(), 5000);
+  EXPECT_NEAR(c.at("mean").get<double>(), mean, 1e-12);
+  EXPECT_NEAR(c.at("mu0").get<double>(), mean, 1e-12);
+  EXPECT_NEAR(c.at("sigma").get<double>(), sigma, 1e-12);
+  EXPECT_NEAR(c.at("drift").get<double>(), sigma, 1e-12);
+  EXPECT_NEAR(c.at("threshold").get<double>(), 10.0 * sigma, 1e-11);
+
+  // One sample 3 sigma above the mean: g+ = 3 sigma - 1 sigma.
+  const Out o = Update(*d, mean + 3.0 * sigma);
+  EXPECT_NEAR(o.g_pos, 2.0 * sigma, 1e-12);
+  EXPECT_EQ(o.g_neg, 0.0);
+}
+
+TEST(TwoSidedCusum, HandComputedCalibration) {
+  // 1, 3: mean 2, sample sigma sqrt(2); absolute units keep drift and threshold as given.
+  const auto d = MakeCusum("drift = 0.5\nthreshold = 4\n");
+  ASSERT_TRUE(d->needs_calibration());
+  Calibrate(*d, {1.0, 3.0});
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("mu0").get<double>(), 2.0);
+  EXPECT_NEAR(c.at("sigma").get<double>(), std::sqrt(2.0), 1e-15);
+  EXPECT_EQ(c.at("drift").get<double>(), 0.5);
+  EXPECT_EQ(c.at("threshold").get<double>(), 4.0);
+}
+
+TEST(TwoSidedCusum, TargetWithSigmaScaleCalibratesSigmaOnly) {
+  const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\nscale = sigma\n");
+  ASSERT_TRUE(d->needs_calibration());
+  Calibrate(*d, {1.0, 3.0});  // mean 2, sigma sqrt(2)
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("mu0").get<double>(), 0.0);
+  EXPECT_NEAR(c.at("drift").get<double>(), 0.5 * std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(c.at("threshold").get<double>(), 5.0 * std::sqrt(2.0), 1e-14);
+}
+
+TEST(TwoSidedCusum, FixedTargetInAbsoluteUnitsNeedsNoCalibration) {
+  const auto d = MakeCusum("target = 1\n");
+  EXPECT_FALSE(d->needs_calibration());
+  EXPECT_TRUE(d->calibration().empty());
+}
+
+TEST(TwoSidedCusum, FewerThanTwoCalibrationSamplesIsAnError) {
+  for (const std::size_t n : {0u, 1u}) {
+    const auto d = MakeCusum("");
+    const std::string message = ErrorOf([&] { Calibrate(*d, std::vector<double>(n, 1.0)); });
+    EXPECT_THAT(message, HasSubstr("[detector.c] (plugin two_sided_cusum): calibration saw " +
+                                   std::to_string(n) + " fault-free samples; it needs at least 2"));
+  }
+}
+
+TEST(TwoSidedCusum, ResetKeepsTheCalibration) {
+  const auto d = MakeCusum("drift = 0.5\nthreshold = 4\n");
+  Calibrate(*d, {1.0, 3.0});  // mu0 = 2
+  Update(*d, 10.0);
+  d->Reset();
+  EXPECT_FALSE(d->needs_calibration());
+  const Out o = Update(*d, 3.0);
+  EXPECT_EQ(o.g_pos, 0.5);  // 3 - 2 - 0.5
+}
+
+// The message Resolve gives for the section built from `keys`, or "".
+std::string ResolveError(const std::string& keys) {
+  const PluginLoader loader = PluginLoader::BuiltIn();
+  const auto plugin = loader.Open("two_sided_cusum");
+  const Config config = Config::FromText(Ini(keys), "test.ini", "/tmp");
+  return ErrorOf([&] { Resolve(config, "detector.c", plugin->schema(), plugin->name()); });
+}
+
+TEST(TwoSidedCusum, BadScaleIsRejectedAtResolveWithTheChoices) {
+  const std::string message = ResolveError("scale = sigmas\n");
+  EXPECT_THAT(message, HasSubstr("test.ini:4"));
+  EXPECT_THAT(message, HasSubstr("[detector.c] (plugin two_sided_cusum) key 'scale' = 'sigmas' "
+                                 "is not valid: expected one of: absolute sigma"));
+}
+
+TEST(TwoSidedCusum, NegativeDriftAndZeroThresholdAreRejectedAtResolve) {
+  EXPECT_THAT(ResolveError("drift = -0.1\n"), HasSubstr("key 'drift' = '-0.1' is not valid"));
+  EXPECT_THAT(ResolveError("threshold = 0\n"), HasSubstr("key 'threshold' = '0' is not valid"));
+  EXPECT_EQ(ResolveError("drift = 0\nthreshold = 1e-12\nscale = sigma\n"), "");
+}
+
+}  // namespace
+}  // namespace fdi

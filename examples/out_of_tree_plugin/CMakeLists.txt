@@ -1,0 +1,8 @@
+# An fdi plugin built outside the fdi tree, against an installed fdi:
+#   cmake -S . -B build -DCMAKE_PREFIX_PATH=/where/fdi/is/installed && cmake --build build
+#   fdi plugins --plugin-path build
+cmake_minimum_required(VERSION 3.25)
+project(fdi_level_alarm LANGUAGES CXX)
+
+find_package(fdi 0.1 REQUIRED)
+fdi_add_plugin(level_alarm SOURCES level_alarm.cpp)

@@ -1,0 +1,36 @@
+// level_alarm: a change detector that is active while |x - center| > limit. An example of a
+// plugin written outside the fdi tree: one class, one registration line.
+
+#include <cmath>
+
+#include <fdi/plugin.hpp>
+
+namespace {
+
+class LevelAlarm final : public fdi::ChangeDetector {
+ public:
+  static void DeclareParams(fdi::ParamSchema& s) {
+    s.Required("input", fdi::ParamType::kString, "", "The channel watched");
+    s.Add("center", 0.0, "input unit", "The level the channel should stay near");
+    s.Add("limit", 1.0, "input unit", "Active while |input - center| exceeds this").Min(0.0);
+  }
+
+  explicit LevelAlarm(const fdi::Params& p)
+      : ChangeDetector(p), center_(p.GetDouble("center")), limit_(p.GetDouble("limit")) {
+    DeclareInput(p.GetString("input"));
+    DeclareOutput(section() + ".distance");
+  }
+
+ private:
+  bool DoUpdate(std::span<const double> in, std::span<double> out) override {
+    out[1] = std::abs(in[0] - center_);
+    return out[1] > limit_;
+  }
+
+  double center_;
+  double limit_;
+};
+
+}  // namespace
+
+FDI_PLUGIN(LevelAlarm, "1.0.0", "Active while |input - center| > limit (out-of-tree example)")

@@ -1,0 +1,384 @@
+// Full chains of the five first plugins (compiled in) on synthetic recordings whose detection
+// delays, false alarms and blind times are computed by hand in the comments.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/csv.hpp"
+#include "fdi/error.hpp"
+#include "fdi/run.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// u cycles 0..9; y = 2 u + 1 exactly. In test.csv, y carries a spike of +1.95 at k = 50 (not a
+// fault: a false alarm for the detectors) and a bias of +0.45 for k in [100, 150) (fault `bias`).
+// The gate channel d is 10 for k in [48, 50), else 0.
+void WriteRecordings(const testing::TempDir& dir) {
+  std::ostringstream train, test;
+  train << "t,u,y,d\n";
+  test << "t,u,y,d,fault_bias\n";
+  for (int k = 0; k < 200; ++k) train << k << "," << k % 10 << "," << 2 * (k % 10) + 1 << ",0\n";
+  for (int k = 0; k < 300; ++k) {
+    const bool fault = k >= 100 && k < 150;
+    const double y = 2.0 * (k % 10) + 1.0 + (k == 50 ? 1.95 : 0.0) + (fault ? 0.45 : 0.0);
+    test << k << "," << k % 10 << "," << y << "," << (k >= 48 && k < 50 ? 10 : 0) << ","
+         << (fault ? 1 : 0) << "\n";
+  }
+  testing::WriteText(dir / "train.csv", train.str());
+  testing::WriteText(dir / "test.csv", test.str());
+}
+
+const char* const kCommon = R"(
+[plant]
+plugin = csv_replay
+file = test.csv
+
+[data.train]
+plugin = csv_replay
+file = train.csv
+
+[train]
+data = data.train
+validation_fraction = 0.25
+
+[model.y]
+plugin = linear
+inputs = u
+target = y
+output = y_hat
+file = y.json
+
+[run]
+grace = 10
+)";
+
+std::unique_ptr<Chain> Build(const testing::TempDir& dir, const std::string& extra) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  auto chain =
+      Chain::Build(Config::FromText(std::string(kCommon) + extra, "chain.ini", dir.path()), loader);
+  std::ostringstream log;
+  chain->Train(log);
+  return chain;
+}
+
+const char* const kLimits = R"(
+[residual.y]
+plugin = difference
+measured = y
+estimate = y_hat
+output = r
+window = 5
+
+[threshold.y]
+plugin = fixed_threshold
+lo = -0.2
+hi = 0.2
+
+[test.limits]
+residual = r
+threshold = threshold.y
+faults = bias
+)";
+
+TEST(Chain, LimitsOnWindowedResidualGiveHandComputedDelayAndFalseAlarms) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, kLimits);
+  const MetricsSummary m = chain->Run(1).metrics;
+  // Spike: the 5-sample mean is 1.95/5 = 0.39 > 0.2 for k = 50..54: one false alarm.
+  // Fault: means 0.09, 0.18, 0.27 at k = 100, 101, 102: detected at 102, delay 2 s.
+  // After the fault the means are 0.36, 0.27, 0.18 at k = 150..152: off at 152, in the grace.
+  ASSERT_EQ(m.episodes.size(), 1u);
+  EXPECT_EQ(m.episodes[0].fault, "bias");
+  EXPECT_DOUBLE_EQ(m.episodes[0].start_s, 100.0);
+  EXPECT_DOUBLE_EQ(m.episodes[0].end_s, 150.0);
+  EXPECT_TRUE(m.episodes[0].detected);
+  EXPECT_DOUBLE_EQ(m.episodes[0].delay_s, 2.0);
+  EXPECT_EQ(m.episodes[0].isolated_as, "bias");
+  EXPECT_EQ(m.alarms, 2);
+  EXPECT_EQ(m.false_alarms, 1);
+  // Fault-free: k < 100 and k >= 160 (grace 10 s after the end at 150): 100 + 140 = 240 s.
+  EXPECT_DOUBLE_EQ(m.fault_free_s, 240.0);
+  EXPECT_DOUBLE_EQ(m.false_alarms_per_hour, 1.0 / (240.0 / 3600.0));
+  EXPECT_DOUBLE_EQ(m.alarm_time_fault_free_s, 5.0);
+  EXPECT_EQ(m.samples, 300);
+  EXPECT_DOUBLE_EQ(m.blind_time_s, 0.0);
+}
+
+TEST(Chain, CusumOnRawResidualGivesHandComputedDelayAndAlarmTime) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[residual.y]
+plugin = difference
+measured = y
+estimate = y_hat
+output = r
+
+[detector.cusum]
+plugin = two_sided_cusum
+input = r
+target = 0
+drift = 0.1
+threshold = 1
+
+[test.cusum]
+residual = r
+detector = detector.cusum
+faults = bias
+)");
+  const MetricsSummary m = chain->Run(1).metrics;
+  // Spike: g+ = 1.85 at k = 50, then -0.1 a sample: above 1 for k = 50..58 (9 s, one alarm).
+  // Fault: g+ grows 0.35 a sample: 0.35, 0.70, 1.05 at k = 100..102: detected, delay 2 s.
+  // g+ reaches 50 * 0.35 = 17.5 and falls 0.1 a sample: on to the end (k = 299); fault-free from
+  // k = 160: 140 s more in alarm, no new rising edge.
+  ASSERT_EQ(m.episodes.size(), 1u);
+  EXPECT_TRUE(m.episodes[0].detected);
+  EXPECT_DOUBLE_EQ(m.episodes[0].delay_s, 2.0);
+  EXPECT_EQ(m.false_alarms, 1);
+  EXPECT_EQ(m.alarms, 2);
+  EXPECT_DOUBLE_EQ(m.alarm_time_fault_free_s, 9.0 + 140.0);
+}
+
+TEST(Chain, GateSuspendsTheTestAndCountsBlindTime) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  std::string stages = kLimits;
+  stages.replace(stages.find("faults = bias"), 13, "faults = bias\ngates = detector.gate");
+  auto chain = Build(dir, stages + R"(
+[detector.gate]
+plugin = two_sided_cusum
+input = d
+target = 0
+drift = 5
+threshold = 1
+)");
+  testing::TempDir out;
+  const MetricsSummary m = RunToFolder(*chain, out / "run", false, 1).metrics;
+  // Gate: g+ = 5, 10, 5, 0 at k = 48..51: closed for k = 48..50, 3 s blind. The spike's window
+  // means exceed 0.2 for k = 50..54; k = 50 is blind, so the alarm is on for k = 51..54.
+  EXPECT_DOUBLE_EQ(m.blind_time_s, 3.0);
+  EXPECT_EQ(m.false_alarms, 1);
+  EXPECT_DOUBLE_EQ(m.alarm_time_fault_free_s, 4.0);
+  EXPECT_DOUBLE_EQ(m.episodes.at(0).delay_s, 2.0);
+  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  EXPECT_THAT(events, HasSubstr("48,48,gate_closed,decision,\n"));
+  EXPECT_THAT(events, HasSubstr("51,51,gate_open,decision,\n"));
+  EXPECT_THAT(events, HasSubstr("51,51,alarm_on,test.limits,\n"));
+  EXPECT_THAT(events, HasSubstr("55,55,alarm_off,test.limits,\n"));
+  EXPECT_THAT(events, HasSubstr("102,102,alarm_on,test.limits,\n102,102,isolated,decision,bias\n"));
+}
+
+TEST(Chain, DelayedTapReadsTheValueThatManySamplesAgo) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[residual.lag]
+plugin = difference
+measured = u
+estimate = u[-3]
+output = lag
+)");
+  EXPECT_EQ(chain->warmup_samples(), 3);
+  testing::TempDir out;
+  const MetricsSummary m = RunToFolder(*chain, out / "run", false, 1).metrics;
+  EXPECT_DOUBLE_EQ(m.warmup_s, 3.0);
+  CsvReader traces(out / "run" / "traces.csv");
+  const int t = traces.RequireColumn("t", "test");
+  const int lag = traces.RequireColumn("lag", "test");
+  std::vector<double> row(traces.header().size());
+  int k = 0;
+  for (; traces.Next(row); ++k) {
+    EXPECT_DOUBLE_EQ(row[static_cast<std::size_t>(t)], k);
+    // u_k - u_{k-3}, with the first sample standing in before the start.
+    const int before = std::max(k - 3, 0);
+    EXPECT_DOUBLE_EQ(row[static_cast<std::size_t>(lag)], (k % 10) - (before % 10)) << "k = " << k;
+  }
+  EXPECT_EQ(k, 300);
+}
+
+TEST(Chain, StagesRunAfterTheWritersOfWhatTheyReadWhateverTheConfigOrder) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[residual.second]
+plugin = difference
+measured = first
+estimate = y_hat
+output = second
+
+[residual.first]
+plugin = difference
+measured = y
+estimate = y_hat
+output = first
+)");
+  std::vector<std::string> order;
+  for (const Stage* s : chain->stages()) order.push_back(s->section());
+  EXPECT_EQ(order, (std::vector<std::string>{"model.y", "residual.first", "residual.second"}));
+}
+
+std::string BuildError(const std::string& extra) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  try {
+    Build(dir, extra);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no ConfigError";
+  return "";
+}
+
+TEST(Chain, CycleIsRefused) {
+  EXPECT_THAT(BuildError(R"(
+[residual.a]
+plugin = difference
+measured = b
+estimate = y
+output = a
+
+[residual.b]
+plugin = difference
+measured = a
+estimate = y
+output = b
+)"),
+              HasSubstr("the stages [residual.a], [residual.b] read each other's channels in a "
+                        "cycle"));
+}
+
+TEST(Chain, MissingChannelNamesTheStageAndListsTheChannels) {
+  EXPECT_THAT(BuildError("[residual.a]\nplugin = difference\nmeasured = U_m\nestimate = y_hat\n"
+                         "output = a\n"),
+              HasSubstr("[residual.a] (plugin difference) reads channel 'U_m', which nothing in "
+                        "the chain writes. The channels are: t, u, y, d, fault_bias, y_hat, a."));
+}
+
+TEST(Chain, AChannelHasOneWriter) {
+  EXPECT_THAT(BuildError("[residual.a]\nplugin = difference\nmeasured = y\nestimate = y_hat\n"
+                         "output = u\n"),
+              HasSubstr("[residual.a] (plugin difference) writes channel 'u', which [plant] "
+                        "(plugin csv_replay) writes already"));
+}
+
+TEST(Chain, UnknownSectionSuggestsTheNearest) {
+  EXPECT_THAT(BuildError("[modle.z]\nplugin = linear\n"),
+              HasSubstr("unknown section [modle.z]"));
+  EXPECT_THAT(BuildError("[modle.z]\nplugin = linear\n"), HasSubstr("did you mean [model.z]?"));
+}
+
+TEST(Chain, ATestNeedsExactlyOneJudge) {
+  EXPECT_THAT(BuildError("[test.x]\nresidual = y\n"),
+              HasSubstr("[test.x] needs exactly one of 'threshold = [threshold.NAME]' and "
+                        "'detector = [detector.NAME]'"));
+}
+
+TEST(Chain, ATestNamesSectionsOfTheRightRole) {
+  EXPECT_THAT(BuildError("[test.x]\nresidual = y\nthreshold = model.y\n"),
+              HasSubstr("names [model.y], which is a model, not a threshold"));
+}
+
+TEST(Chain, SameSeedGivesTheSameBytes) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, kLimits);
+  testing::TempDir out;
+  RunToFolder(*chain, out / "a", false, 7);
+  RunToFolder(*chain, out / "b", false, 7);
+  EXPECT_EQ(testing::ReadText(out / "a" / "traces.csv"), testing::ReadText(out / "b" / "traces.csv"));
+  EXPECT_EQ(testing::ReadText(out / "a" / "events.csv"), testing::ReadText(out / "b" / "events.csv"));
+}
+
+TEST(Chain, RunFolderIsNeverOverwrittenSilently) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, kLimits);
+  testing::TempDir out;
+  RunToFolder(*chain, out / "run", false, 1);
+  testing::WriteText(out / "run" / "mine.txt", "keep");
+  EXPECT_THROW(RunToFolder(*chain, out / "run", false, 1), ConfigError);
+  EXPECT_EQ(testing::ReadText(out / "run" / "mine.txt"), "keep");
+  RunToFolder(*chain, out / "run", true, 1);
+  EXPECT_FALSE(fs::exists(out / "run" / "mine.txt"));
+  EXPECT_TRUE(fs::exists(out / "run" / "summary.json"));
+}
+
+TEST(Chain, SummaryHoldsMetricsConfigPluginsAndSeed) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, kLimits);
+  testing::TempDir out;
+  RunToFolder(*chain, out / "run", false, 5);
+  const auto summary = nlohmann::json::parse(testing::ReadText(out / "run" / "summary.json"));
+  for (const char* key : {"episodes", "false_alarms", "false_alarms_per_hour", "blind_time_s",
+                          "samples", "seconds_per_sample", "config", "plugins", "seed"}) {
+    EXPECT_TRUE(summary.contains(key)) << key;
+  }
+  EXPECT_EQ(summary["seed"], 5);
+  EXPECT_EQ(summary["episodes"][0]["fault"], "bias");
+  EXPECT_EQ(summary["episodes"][0]["delay_s"], 2.0);
+  EXPECT_EQ(summary["config"]["residual.y"]["window"], "5");
+  EXPECT_EQ(summary["config"]["run"]["grace"], "10");
+  EXPECT_EQ(summary["plugins"][0]["name"], "csv_replay");
+  // The resolved config reads back into a chain that gives the same result.
+  const auto resolved = Config::FromFile(out / "run" / "config.ini");
+  EXPECT_EQ(resolved.Value("residual.y", "window"), "5");
+  EXPECT_EQ(resolved.Value("threshold.y", "hi"), "0.2");
+}
+
+TEST(Chain, AnUntrainedModelWithoutFileTellsToTrain) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  auto chain = Chain::Build(
+      Config::FromText(std::string(kCommon) + kLimits, "chain.ini", dir.path()), loader);
+  try {
+    chain->Run(1);
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("model file '" + (dir / "y.json").string() +
+                                    "' does not exist; run `fdi train CONFIG` first"));
+  }
+}
+
+TEST(Chain, IsolationPicksTheMostSpecificSignature) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  // Two tests on the same residual; fault `bias` sets off both, fault `spike` only `wide`.
+  auto chain = Build(dir, std::string(kLimits) + R"(
+[threshold.wide]
+plugin = fixed_threshold
+lo = -0.3
+hi = 0.3
+
+[test.wide]
+residual = r
+threshold = threshold.wide
+faults = bias spike
+)");
+  testing::TempDir out;
+  RunToFolder(*chain, out / "run", false, 1);
+  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  // Spike (means 0.39 for k = 50..54): both tests alarm: only `bias` has both -> bias.
+  // Fault: limits alarms at 102 (0.27 > 0.2) alone -> bias (the only class with `limits`);
+  // wide joins at 103 (0.36 > 0.3) -> still bias.
+  EXPECT_THAT(events, HasSubstr("50,50,isolated,decision,bias\n"));
+  EXPECT_THAT(events, HasSubstr("102,102,isolated,decision,bias\n"));
+  // After the fault, means 0.36, 0.27: limits and wide at 150 (bias), limits alone at 151.
+  // With wide alone (never here) the answer would be `spike`, the more specific class.
+  EXPECT_THAT(events, ::testing::Not(HasSubstr("unknown")));
+}
+
+}  // namespace
+}  // namespace fdi

@@ -1,0 +1,135 @@
+// The `fdi` command as a user meets it: exit status 0 / 2 / 1, help on every command, and the
+// messages on stderr.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Result {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+Result Fdi(const std::string& args) {
+  const std::string command = std::string(FDI_EXE) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  std::string output;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) output += buffer.data();
+  const int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const char* command : {"plugins", "check", "simulate", "train", "run", "bench"}) {
+    const Result r = Fdi(std::string(command) + " --help");
+    EXPECT_EQ(r.status, 0) << command;
+    EXPECT_THAT(r.output, HasSubstr("usage: fdi " + std::string(command))) << command;
+  }
+  EXPECT_EQ(Fdi("--help").status, 0);
+  EXPECT_THAT(Fdi("--help").output, HasSubstr("bench CONFIG..."));
+}
+
+TEST(Cli, BadUsageExitsTwo) {
+  EXPECT_EQ(Fdi("").status, 2);
+  const Result unknown = Fdi("frobnicate");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_THAT(unknown.output, HasSubstr("unknown command 'frobnicate'"));
+  const Result option = Fdi("run --no-such-option x.ini");
+  EXPECT_EQ(option.status, 2);
+  EXPECT_THAT(option.output, HasSubstr("no-such-option"));
+  const Result missing = Fdi("run");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_THAT(missing.output, HasSubstr("usage: fdi run CONFIG"));
+}
+
+TEST(Cli, BadConfigExitsTwoAndNamesTheFile) {
+  testing::TempDir dir;
+  testing::WriteText(dir / "bad.ini", "[plant]\nplugin = csv_replay\nfile\n");
+  const Result r = Fdi("check " + (dir / "bad.ini").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("bad.ini:3: 'file' is neither a [section] nor a 'key = value' line"));
+  const Result none = Fdi("check " + (dir / "absent.ini").string());
+  EXPECT_EQ(none.status, 2);
+  EXPECT_THAT(none.output, HasSubstr("Cannot read the config file"));
+}
+
+TEST(Cli, FailureWhileRunningExitsOne) {
+  testing::TempDir dir;
+  testing::WriteText(dir / "data.csv", "t,u\n0,1\n1,2\n2,3\n3,4\n4,5\n");
+  testing::WriteText(dir / "boom.ini",
+                     "[plant]\nplugin = csv_replay\nfile = data.csv\n"
+                     "[residual.boom]\nplugin = thrower\ninput = u\nat = 2\n");
+  const Result r = Fdi("run " + (dir / "boom.ini").string() + " -o " + (dir / "run").string() +
+                       " --plugin-path " + FDI_TEST_PLUGIN_DIR);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, HasSubstr("[residual.boom] (plugin thrower) failed at sample 2"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "run")) << "a failed run leaves no run folder";
+}
+
+TEST(Cli, PluginsListsRoleVersionAndDescription) {
+  const Result r = Fdi("plugins");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("| fixed_threshold | threshold | 1.0.0 |"));
+  EXPECT_THAT(r.output, HasSubstr("| csv_replay | plant |"));
+  EXPECT_THAT(r.output, HasSubstr("| linear | model |"));
+  EXPECT_THAT(r.output, HasSubstr("| difference | residual |"));
+  EXPECT_THAT(r.output, HasSubstr("| two_sided_cusum | detector |"));
+}
+
+TEST(Cli, PluginsNamePrintsParametersWithDefaultsUnitsAndHelp) {
+  const Result r = Fdi("plugins two_sided_cusum");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.output, HasSubstr("| drift | a number >= 0 | 0.5 | input unit or sigma | Drift nu"));
+  EXPECT_THAT(r.output, HasSubstr("| scale | one of: absolute sigma | absolute |"));
+  const Result missing = Fdi("plugins no_such_plugin");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_THAT(missing.output, HasSubstr("searched, in order:"));
+}
+
+TEST(Cli, TrainRunAndSetOnTheShippedExample) {
+  testing::TempDir dir;
+  const std::string example = std::string(FDI_SOURCE_DIR) + "/examples/synthetic/chain.ini";
+  const std::string model = "--set model.y.file=" + (dir / "model.json").string();
+  const Result train = Fdi("train " + example + " " + model);
+  ASSERT_EQ(train.status, 0) << train.output;
+  EXPECT_THAT(train.output, HasSubstr("training [model.y] (plugin linear)"));
+  const Result run = Fdi("run " + example + " " + model + " -o " + (dir / "run").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_THAT(run.output, HasSubstr("| bias | 1500 | 1800 | yes |"));
+  const Result again = Fdi("run " + example + " " + model + " -o " + (dir / "run").string());
+  EXPECT_EQ(again.status, 2);
+  EXPECT_THAT(again.output, HasSubstr("exists already; pass --force"));
+  const Result bad = Fdi("run " + example + " " + model + " --set residual.y.windw=3 -o " +
+                         (dir / "x").string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.output,
+              HasSubstr("--set residual.y.windw=3: [residual.y] (plugin difference) has no key "
+                        "'windw'; did you mean 'window'?"));
+  const Result bench = Fdi("bench " + example + " " + model + " --seeds 1-2");
+  EXPECT_EQ(bench.status, 0) << bench.output;
+  EXPECT_THAT(bench.output, HasSubstr("| chain | 2 | 2 | 2 | 1 |"));
+}
+
+TEST(Cli, SimulateWritesThePlantChannels) {
+  testing::TempDir dir;
+  testing::WriteText(dir / "data.csv", "t,u,fault_x\n0,1,0\n1,2,1\n");
+  testing::WriteText(dir / "sim.ini", "[plant]\nplugin = csv_replay\nfile = data.csv\n");
+  const Result r = Fdi("simulate " + (dir / "sim.ini").string() + " -o " + (dir / "out.csv").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(testing::ReadText(dir / "out.csv"), "t,u,fault_x\n0,1,0\n1,2,1\n");
+}
+
+}  // namespace
+}  // namespace fdi
