@@ -23,11 +23,11 @@ set(FDI_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/fdi/plugins)
 set(FDI_IN_TREE ON)
 
 include(FdiPlugin)
+include(FdiTesting)
 
 if(FDI_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)
-  include(FdiTesting)
 endif()
 
 add_subdirectory(framework)

@@ -1,0 +1,16 @@
+# The per-sample cost of a chain of the five first plugins loaded as plugins (libfdi_NAME.so from
+# the build tree's plugin folder) against the same classes linked in (fdi_NAME_builtin). See
+# README.md here.
+
+set(FDI_BENCH_PLUGINS csv_replay linear difference fixed_threshold two_sided_cusum)
+
+add_executable(fdi_chain_bench chain_bench.cpp)
+target_link_libraries(fdi_chain_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags)
+foreach(plugin IN LISTS FDI_BENCH_PLUGINS)
+  # The object files of the static peer, registered in the built-in registry when linked.
+  target_link_libraries(fdi_chain_bench PRIVATE fdi_${plugin}_builtin)
+  # The loadable modules of the plugin peer.
+  add_dependencies(fdi_chain_bench fdi_plugin_${plugin})
+endforeach()
+target_compile_definitions(fdi_chain_bench PRIVATE
+  FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}")

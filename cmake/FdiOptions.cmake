@@ -21,6 +21,11 @@ add_library(fdi_dev_flags INTERFACE)
 target_compile_options(fdi_dev_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wconversion
                        -Wno-sign-conversion)
+# GCC 12 reports -Wrestrict on std::string concatenation at -O3 (GCC bug 105651, a false
+# positive inside libstdc++); it is fixed in GCC 13.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(fdi_dev_flags INTERFACE -Wno-restrict)
+endif()
 if(FDI_WARNINGS_AS_ERRORS)
   target_compile_options(fdi_dev_flags INTERFACE -Werror)
 endif()

@@ -9,7 +9,7 @@ function(fdi_add_plugin_test name)
   endif()
   cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;LIBRARIES")
   add_executable(${name}_test ${ARG_SOURCES})
-  target_link_libraries(${name}_test PRIVATE fdi_${name}_builtin fdi::fdi GTest::gtest_main
+  target_link_libraries(${name}_test PRIVATE fdi_${name}_builtin fdi::fdi GTest::gmock GTest::gtest_main
                         fdi_dev_flags ${ARG_LIBRARIES})
   target_include_directories(${name}_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60

@@ -53,6 +53,6 @@ if(FDI_BUILD_TESTS)
     test/network_view_test.cpp
     test/params_test.cpp
   )
-  target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+  target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
   gtest_discover_tests(fdi_framework_test DISCOVERY_TIMEOUT 60)
 endif()

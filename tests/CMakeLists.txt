@@ -24,7 +24,7 @@ set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_diffe
     fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum)
 
 add_executable(fdi_loader_test loader_test.cpp)
-target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
 target_include_directories(fdi_loader_test PRIVATE support)
 target_compile_definitions(fdi_loader_test PRIVATE
   FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SHIPPED_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}")
@@ -32,14 +32,14 @@ add_dependencies(fdi_loader_test ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS})
 gtest_discover_tests(fdi_loader_test DISCOVERY_TIMEOUT 60)
 
 add_executable(fdi_chain_test chain_test.cpp)
-target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gtest_main fdi_dev_flags
+target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_csv_replay_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
   fdi_two_sided_cusum_builtin)
 target_include_directories(fdi_chain_test PRIVATE support)
 gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
 
 add_executable(fdi_cli_test cli_test.cpp)
-target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gtest_main fdi_dev_flags)
+target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
 target_include_directories(fdi_cli_test PRIVATE support)
 target_compile_definitions(fdi_cli_test PRIVATE FDI_EXE="$<TARGET_FILE:fdi_cli>"
   FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -273,8 +273,7 @@ TEST(Chain, AChannelHasOneWriter) {
 }
 
 TEST(Chain, UnknownSectionSuggestsTheNearest) {
-  EXPECT_THAT(BuildError("[modle.z]\nplugin = linear\n"),
-              HasSubstr("unknown section [modle.z]"));
+  EXPECT_THAT(BuildError("[modle.z]\nplugin = linear\n"), HasSubstr("unknown section [modle.z]"));
   EXPECT_THAT(BuildError("[modle.z]\nplugin = linear\n"), HasSubstr("did you mean [model.z]?"));
 }
 
@@ -296,8 +295,10 @@ TEST(Chain, SameSeedGivesTheSameBytes) {
   testing::TempDir out;
   RunToFolder(*chain, out / "a", false, 7);
   RunToFolder(*chain, out / "b", false, 7);
-  EXPECT_EQ(testing::ReadText(out / "a" / "traces.csv"), testing::ReadText(out / "b" / "traces.csv"));
-  EXPECT_EQ(testing::ReadText(out / "a" / "events.csv"), testing::ReadText(out / "b" / "events.csv"));
+  EXPECT_EQ(testing::ReadText(out / "a" / "traces.csv"),
+            testing::ReadText(out / "b" / "traces.csv"));
+  EXPECT_EQ(testing::ReadText(out / "a" / "events.csv"),
+            testing::ReadText(out / "b" / "events.csv"));
 }
 
 TEST(Chain, RunFolderIsNeverOverwrittenSilently) {

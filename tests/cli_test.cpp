@@ -4,10 +4,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 #include "fdi_test_support.hpp"
 
@@ -59,7 +59,8 @@ TEST(Cli, BadConfigExitsTwoAndNamesTheFile) {
   testing::WriteText(dir / "bad.ini", "[plant]\nplugin = csv_replay\nfile\n");
   const Result r = Fdi("check " + (dir / "bad.ini").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.output, HasSubstr("bad.ini:3: 'file' is neither a [section] nor a 'key = value' line"));
+  EXPECT_THAT(r.output,
+              HasSubstr("bad.ini:3: 'file' is neither a [section] nor a 'key = value' line"));
   const Result none = Fdi("check " + (dir / "absent.ini").string());
   EXPECT_EQ(none.status, 2);
   EXPECT_THAT(none.output, HasSubstr("Cannot read the config file"));
@@ -91,7 +92,8 @@ TEST(Cli, PluginsListsRoleVersionAndDescription) {
 TEST(Cli, PluginsNamePrintsParametersWithDefaultsUnitsAndHelp) {
   const Result r = Fdi("plugins two_sided_cusum");
   EXPECT_EQ(r.status, 0);
-  EXPECT_THAT(r.output, HasSubstr("| drift | a number >= 0 | 0.5 | input unit or sigma | Drift nu"));
+  EXPECT_THAT(r.output,
+              HasSubstr("| drift | a number >= 0 | 0.5 | input unit or sigma | Drift nu"));
   EXPECT_THAT(r.output, HasSubstr("| scale | one of: absolute sigma | absolute |"));
   const Result missing = Fdi("plugins no_such_plugin");
   EXPECT_EQ(missing.status, 2);
@@ -111,8 +113,8 @@ TEST(Cli, TrainRunAndSetOnTheShippedExample) {
   const Result again = Fdi("run " + example + " " + model + " -o " + (dir / "run").string());
   EXPECT_EQ(again.status, 2);
   EXPECT_THAT(again.output, HasSubstr("exists already; pass --force"));
-  const Result bad = Fdi("run " + example + " " + model + " --set residual.y.windw=3 -o " +
-                         (dir / "x").string());
+  const Result bad =
+      Fdi("run " + example + " " + model + " --set residual.y.windw=3 -o " + (dir / "x").string());
   EXPECT_EQ(bad.status, 2);
   EXPECT_THAT(bad.output,
               HasSubstr("--set residual.y.windw=3: [residual.y] (plugin difference) has no key "
@@ -126,7 +128,8 @@ TEST(Cli, SimulateWritesThePlantChannels) {
   testing::TempDir dir;
   testing::WriteText(dir / "data.csv", "t,u,fault_x\n0,1,0\n1,2,1\n");
   testing::WriteText(dir / "sim.ini", "[plant]\nplugin = csv_replay\nfile = data.csv\n");
-  const Result r = Fdi("simulate " + (dir / "sim.ini").string() + " -o " + (dir / "out.csv").string());
+  const Result r =
+      Fdi("simulate " + (dir / "sim.ini").string() + " -o " + (dir / "out.csv").string());
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(testing::ReadText(dir / "out.csv"), "t,u,fault_x\n0,1,0\n1,2,1\n");
 }

@@ -90,9 +90,8 @@ TEST(Loader, LibraryWithoutInfoSymbolIsNotAPlugin) {
 
 TEST(Loader, WrongRoleForSectionSaysWhatWasExpected) {
   testing::TempDir dir;
-  const std::string message = ConfigErrorOf([&] {
-    BuildChain(dir, "[threshold.t]\nplugin = linear\ninputs = u\ntarget = y\n");
-  });
+  const std::string message = ConfigErrorOf(
+      [&] { BuildChain(dir, "[threshold.t]\nplugin = linear\ninputs = u\ntarget = y\n"); });
   EXPECT_THAT(message, HasSubstr("chain.ini:4: [threshold.t]"));
   EXPECT_THAT(message, HasSubstr("plugin 'linear' is a model, but this section needs a threshold"));
 }
@@ -118,8 +117,9 @@ TEST(Loader, LibraryMustRegisterItsOwnName) {
 TEST(Loader, UnknownParameterSuggestsTheNearestKey) {
   testing::TempDir dir;
   const std::string message = ConfigErrorOf([&] {
-    BuildChain(dir, "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
-                    "output = r\nwindw = 3\n");
+    BuildChain(dir,
+               "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
+               "output = r\nwindw = 3\n");
   });
   EXPECT_THAT(message, HasSubstr("chain.ini:9: [residual.r] (plugin difference) has no key "
                                  "'windw'; did you mean 'window'?"));
@@ -128,8 +128,9 @@ TEST(Loader, UnknownParameterSuggestsTheNearestKey) {
 TEST(Loader, BadParameterValueNamesKeyValueAndExpectation) {
   testing::TempDir dir;
   const std::string message = ConfigErrorOf([&] {
-    BuildChain(dir, "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
-                    "output = r\nwindow = -3\n");
+    BuildChain(dir,
+               "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
+               "output = r\nwindow = -3\n");
   });
   EXPECT_THAT(message, HasSubstr("chain.ini:9: [residual.r] (plugin difference) key 'window' = "
                                  "'-3' is not valid: expected an integer in [1, 1e+07]"));
@@ -166,8 +167,8 @@ TEST(Loader, LibraryIsUnmappedAfterTheLastInstanceDies) {
     const auto plugin = loader.Open("thrower");
     ASSERT_TRUE(Mapped(file));
     const ParamSchema& schema = plugin->schema();
-    const Params params("residual.a", "thrower", &schema, {{"input", {"u"}}, {"at", {"3"}},
-                                                           {"in_constructor", {"false"}}});
+    const Params params("residual.a", "thrower", &schema,
+                        {{"input", {"u"}}, {"at", {"3"}}, {"in_constructor", {"false"}}});
     first = plugin->Create(params);
     second = plugin->Create(params);
   }
@@ -210,8 +211,8 @@ TEST(Loader, RefusesALibraryInAFolderWritableByOthers) {
   ::chmod(dir.path().c_str(), 0777);
   const PluginLoader loader({dir.path().string()}, false);
   const std::string message = ConfigErrorOf([&] { loader.Open("difference"); });
-  EXPECT_THAT(message, HasSubstr("its folder '" + dir.path().string() +
-                                 "' is writable by other users"));
+  EXPECT_THAT(message,
+              HasSubstr("its folder '" + dir.path().string() + "' is writable by other users"));
 }
 
 TEST(Loader, FirstDirectoryOnThePathWins) {

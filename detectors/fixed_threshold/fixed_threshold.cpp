@@ -75,7 +75,8 @@ class FixedThreshold final : public Threshold {
   }
   nlohmann::json DoCalibration() const override {
     if (k_ == 0.0 && n_ == 0) return {};
-    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_}, {"k", k_}, {"lo", lo_}, {"hi", hi_}};
+    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_},
+            {"k", k_},       {"lo", lo_},     {"hi", hi_}};
   }
 
   double lo_ = 0.0;

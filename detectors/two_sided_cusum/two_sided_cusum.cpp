@@ -85,8 +85,8 @@ class TwoSidedCusum final : public ChangeDetector {
   }
   nlohmann::json DoCalibration() const override {
     if (n_ == 0) return {};
-    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_}, {"mu0", mu0_},
-            {"drift", nu_},  {"threshold", h_}};
+    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_},
+            {"mu0", mu0_},   {"drift", nu_},  {"threshold", h_}};
   }
 
   double drift_;

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <optional>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,8 +61,7 @@ struct Parsed {
 Parsed Parse(const std::vector<std::string>& args, const po::options_description& options,
              const po::positional_options_description& positional) {
   Parsed parsed;
-  po::store(po::command_line_parser(args).options(options).positional(positional).run(),
-            parsed.vm);
+  po::store(po::command_line_parser(args).options(options).positional(positional).run(), parsed.vm);
   po::notify(parsed.vm);
   parsed.help = parsed.vm.count("help") > 0;
   return parsed;
@@ -199,7 +198,7 @@ int Simulate(const std::vector<std::string>& args) {
   auto options = CommonOptions();
   options.add_options()("output,o", po::value<std::string>()->default_value("plant.csv"),
                         "CSV file to write")("seed", po::value<std::uint64_t>(),
-                                              "seed (default: [run] seed)")(
+                                             "seed (default: [run] seed)")(
       "force", "replace an existing output file");
   const auto cmd = ParseConfigCommand(args, options, "fdi simulate CONFIG [-o FILE] [--seed N]",
                                       "Runs the [plant] alone and writes t and every plant "
@@ -208,7 +207,8 @@ int Simulate(const std::vector<std::string>& args) {
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
   const auto chain = fdi::Chain::Build(LoadConfig(vm, cmd->config_file), loader);
-  const std::uint64_t seed = vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
+  const std::uint64_t seed =
+      vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
   const std::string file = vm["output"].as<std::string>();
   const auto n = fdi::SimulateToCsv(chain->plant(), file, vm.count("force") > 0, seed);
   std::cout << "wrote " << n << " samples to " << file << "\n";
@@ -246,7 +246,8 @@ int Run(const std::vector<std::string>& args) {
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
   const auto chain = fdi::Chain::Build(LoadConfig(vm, cmd->config_file), loader);
-  const std::uint64_t seed = vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
+  const std::uint64_t seed =
+      vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
   const fs::path folder = vm.count("output") ? fs::path(vm["output"].as<std::string>())
                                              : fs::path("runs") / fs::path(cmd->config_file).stem();
   const fdi::RunResult result = fdi::RunToFolder(*chain, folder, vm.count("force") > 0, seed);

@@ -26,9 +26,9 @@ void DeclareRunParams(ParamSchema& s) {
       .Min(0);
 }
 void DeclareTrainParams(ParamSchema& s) {
-  s.Add("data", ParamType::kList, "",
-        "", "Sections [data.NAME] of fault-free plants (simulated or recorded) to train and "
-            "calibrate on");
+  s.Add("data", ParamType::kList, "", "",
+        "Sections [data.NAME] of fault-free plants (simulated or recorded) to train and "
+        "calibrate on");
   s.Add("validation_fraction", 0.2, "1",
         "Share of each data source, taken from its end, held out for validation")
       .Min(0.0)
@@ -83,7 +83,9 @@ constexpr SectionKind kStageSections[] = {
     {"detector", Role::kChangeDetector},
 };
 
-int RoleRank(Role role) { return static_cast<int>(role); }
+int RoleRank(Role role) {
+  return static_cast<int>(role);
+}
 
 std::string Join(const std::vector<std::string>& words, std::string_view separator = ", ") {
   std::string text;
@@ -132,7 +134,7 @@ struct TestSlot {
 // The chain bound to one plant: names resolved to indices, buffers allocated.
 struct Wiring {
   Plant* plant = nullptr;
-  std::vector<std::string> names;           // bus channel names; 0 is `t`
+  std::vector<std::string> names;  // bus channel names; 0 is `t`
   std::vector<ChannelKind> kinds;
   std::vector<double> bus;
   int plant_begin = 1;
@@ -371,10 +373,10 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
     std::size_t pick = unordered.size();
     for (std::size_t s = 0; s < unordered.size(); ++s) {
       if (placed[s]) continue;
-      const bool free = std::all_of(needs[s].begin(), needs[s].end(),
-                                    [&](std::size_t n) { return placed[n]; });
-      if (free && (pick == unordered.size() ||
-                   RoleRank(unordered[s].stage->role()) < RoleRank(unordered[pick].stage->role()))) {
+      const bool free =
+          std::all_of(needs[s].begin(), needs[s].end(), [&](std::size_t n) { return placed[n]; });
+      if (free && (pick == unordered.size() || RoleRank(unordered[s].stage->role()) <
+                                                   RoleRank(unordered[pick].stage->role()))) {
         pick = s;
       }
     }
@@ -470,11 +472,12 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
     t.residual = w.Find(t.spec.residual);
     if (t.residual < 0) {
       throw ConfigError(who + " judges residual channel '" + t.spec.residual +
-                        "', which nothing in the chain writes. The channels are: " +
-                        Join(w.names) + ".");
+                        "', which nothing in the chain writes. The channels are: " + Join(w.names) +
+                        ".");
     }
     if (t.spec.threshold.empty() == t.spec.detector.empty()) {
-      throw ConfigError(who + " needs exactly one of 'threshold = [threshold.NAME]' and "
+      throw ConfigError(who +
+                        " needs exactly one of 'threshold = [threshold.NAME]' and "
                         "'detector = [detector.NAME]'.");
     }
     if (!t.spec.threshold.empty()) {
@@ -540,7 +543,9 @@ Chain::~Chain() {
   }
 }
 
-Plant& Chain::plant() const { return *impl_->plant; }
+Plant& Chain::plant() const {
+  return *impl_->plant;
+}
 
 std::vector<Stage*> Chain::stages() const {
   std::vector<Stage*> stages;
@@ -555,9 +560,15 @@ const std::vector<TestSpec>& Chain::tests() const {
   return specs;
 }
 
-const std::vector<std::string>& Chain::channel_names() const { return impl_->main.names; }
-const std::vector<Params>& Chain::resolved() const { return impl_->resolved; }
-std::int64_t Chain::warmup_samples() const { return impl_->main.warmup; }
+const std::vector<std::string>& Chain::channel_names() const {
+  return impl_->main.names;
+}
+const std::vector<Params>& Chain::resolved() const {
+  return impl_->resolved;
+}
+std::int64_t Chain::warmup_samples() const {
+  return impl_->main.warmup;
+}
 
 std::uint64_t Chain::default_seed() const {
   return static_cast<std::uint64_t>(impl_->run_params.GetInt("seed"));
@@ -566,7 +577,9 @@ std::uint64_t Chain::default_seed() const {
 nlohmann::json Chain::plugins() const {
   nlohmann::json list = nlohmann::json::array();
   const auto add = [&](const std::string& section, const Plugin& p) {
-    list.push_back({{"section", section}, {"name", p.name()}, {"version", p.version()},
+    list.push_back({{"section", section},
+                    {"name", p.name()},
+                    {"version", p.version()},
                     {"role", RoleName(p.role())}});
   };
   add("plant", *impl_->plant_plugin);
@@ -582,7 +595,8 @@ Instance<Stage> Chain::Impl::MakeDataPlant(std::size_t i) const {
 TrainingSet Chain::Impl::Assemble(const Model& model) const {
   const auto& data = train_params.GetList("data");
   if (!has_train || data.empty()) {
-    throw ConfigError("[" + model.section() + "] needs training data: add a [train] section "
+    throw ConfigError("[" + model.section() +
+                      "] needs training data: add a [train] section "
                       "with data = data.NAME and a [data.NAME] plant (csv_replay of a fault-free "
                       "recording, or a simulated plant).");
   }
@@ -623,14 +637,16 @@ TrainingSet Chain::Impl::Assemble(const Model& model) const {
       throw ConfigError(who + " gave " + std::to_string(n) + " samples, too few to train [" +
                         model.section() + "] with delays up to " + std::to_string(depth) + ".");
     }
-    const auto n_valid = static_cast<std::int64_t>(std::floor(fraction * static_cast<double>(usable)));
+    const auto n_valid =
+        static_cast<std::int64_t>(std::floor(fraction * static_cast<double>(usable)));
     for (std::int64_t k = depth; k < n; ++k) {
       std::vector<double> x, y;
       for (std::size_t j = 0; j < input_channels.size(); ++j) {
         x.push_back(rows[static_cast<std::size_t>(k - model.inputs()[j].delay)]
                         [static_cast<std::size_t>(input_channels[j])]);
       }
-      for (const int c : target_channels) y.push_back(rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]);
+      for (const int c : target_channels)
+        y.push_back(rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]);
       const bool validation = k >= n - n_valid;
       (validation ? x_valid : x_train).push_back(std::move(x));
       (validation ? y_valid : y_train).push_back(std::move(y));
@@ -702,9 +718,8 @@ void Chain::Ready() {
     }
     std::error_code ec;
     if (!fs::exists(file->second, ec)) {
-      throw ConfigError("[" + model.section() + "] (plugin " + model.plugin() +
-                        "): model file '" + file->second +
-                        "' does not exist; run `fdi train CONFIG` first.");
+      throw ConfigError("[" + model.section() + "] (plugin " + model.plugin() + "): model file '" +
+                        file->second + "' does not exist; run `fdi train CONFIG` first.");
     }
     model.Load(file->second);
   }
@@ -737,7 +752,8 @@ void Chain::Impl::Calibrate() {
     for (const auto& s : slots) {
       if (s.stage->needs_calibration()) names.push_back(Describe(*s.stage));
     }
-    throw ConfigError(Join(names) + " calibrate on fault-free data: add a [train] section with "
+    throw ConfigError(Join(names) +
+                      " calibrate on fault-free data: add a [train] section with "
                       "data = data.NAME and a [data.NAME] source.");
   }
   const auto seed = static_cast<std::uint64_t>(train_params.GetInt("seed"));
@@ -781,7 +797,9 @@ void Chain::Impl::Calibrate() {
             case Role::kResidualGenerator:
               static_cast<ResidualGenerator&>(*slot.stage).Compute(slot.in, out);
               break;
-            case Role::kThreshold: static_cast<Threshold&>(*slot.stage).Evaluate(slot.in, out); break;
+            case Role::kThreshold:
+              static_cast<Threshold&>(*slot.stage).Evaluate(slot.in, out);
+              break;
             case Role::kChangeDetector:
               static_cast<ChangeDetector&>(*slot.stage).Update(slot.in, out);
               break;
@@ -896,7 +914,8 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       std::uint64_t pattern = 0;
       for (auto& test : impl.tests) {
         bool gate_open = true;
-        for (const int g : test.gates) gate_open = gate_open && w.bus[static_cast<std::size_t>(g)] == 0.0;
+        for (const int g : test.gates)
+          gate_open = gate_open && w.bus[static_cast<std::size_t>(g)] == 0.0;
         blind = blind || !gate_open;
         // A threshold judges at its evaluations, and only when the gate was open at every
         // sample since the previous one (the paper's window rule); a detector judges at each
@@ -948,10 +967,10 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   } catch (const ConfigError&) {
     throw;
   } catch (const std::exception& e) {
-    const std::string who = current < impl.slots.size()
-                                ? Describe(*impl.slots[current].stage)
-                                : (current == impl.slots.size() && k >= 0 ? Describe(plant)
-                                                                          : std::string("the chain"));
+    const std::string who =
+        current < impl.slots.size()
+            ? Describe(*impl.slots[current].stage)
+            : (current == impl.slots.size() && k >= 0 ? Describe(plant) : std::string("the chain"));
     throw RunError(who + " failed at sample " + std::to_string(k) + " (t = " +
                    parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
                    " s): " + e.what());

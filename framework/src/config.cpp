@@ -89,7 +89,8 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
     }
     const auto eq = line.find('=');
     if (eq == std::string::npos) {
-      throw ConfigError(where + ": '" + line + "' is neither a [section] nor a 'key = value' line.");
+      throw ConfigError(where + ": '" + line +
+                        "' is neither a [section] nor a 'key = value' line.");
     }
     const std::string key = parse::Trim(std::string_view(line).substr(0, eq));
     if (!ValidKey(key)) {
@@ -202,7 +203,8 @@ Params Resolve(const Config& config, std::string_view section, const ParamSchema
                const std::string& plugin, const std::vector<std::string>& framework_keys) {
   const ConfigSection* s = config.Find(section);
   const std::string name(section);
-  const std::string who = plugin.empty() ? "[" + name + "]" : "[" + name + "] (plugin " + plugin + ")";
+  const std::string who =
+      plugin.empty() ? "[" + name + "]" : "[" + name + "] (plugin " + plugin + ")";
   std::map<std::string, std::vector<std::string>> values;
   std::map<std::string, std::string> first_origin;
   if (s != nullptr) {
@@ -231,8 +233,8 @@ Params Resolve(const Config& config, std::string_view section, const ParamSchema
       }
       const std::string problem = spec->Check(entry.value);
       if (!problem.empty()) {
-        throw ConfigError(entry.origin + ": " + who + " key '" + entry.key + "' = '" +
-                          entry.value + "' is not valid: expected " + problem + ".");
+        throw ConfigError(entry.origin + ": " + who + " key '" + entry.key + "' = '" + entry.value +
+                          "' is not valid: expected " + problem + ".");
       }
       std::string value = entry.value;
       if (spec->type() == ParamType::kPath) {
@@ -251,8 +253,8 @@ Params Resolve(const Config& config, std::string_view section, const ParamSchema
       }
       values[spec.name()] = {value};
     } else if (spec.required()) {
-      throw ConfigError(config.Origin(section) + ": " + who + " needs key '" + spec.name() +
-                        "' (" + spec.help() + ").");
+      throw ConfigError(config.Origin(section) + ": " + who + " needs key '" + spec.name() + "' (" +
+                        spec.help() + ").");
     }
   }
   return Params(name, plugin, &schema, std::move(values));

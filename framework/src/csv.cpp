@@ -23,9 +23,13 @@ constexpr std::size_t kMaxValueChars = 32;
 // Field text longer than this is shortened in error messages.
 constexpr std::size_t kMaxQuotedChars = 64;
 
-std::string ErrnoMessage(int error) { return std::generic_category().message(error); }
+std::string ErrnoMessage(int error) {
+  return std::generic_category().message(error);
+}
 
-bool IsBlankChar(char c) { return c == ' ' || c == '\t'; }
+bool IsBlankChar(char c) {
+  return c == ' ' || c == '\t';
+}
 
 std::string_view Trim(std::string_view text) {
   std::size_t first = 0;
@@ -239,8 +243,7 @@ bool CsvReader::Next(std::span<double> values) {
     };
     if (text.empty()) throw DataError(where() + " is empty");
     switch (ParseDouble(text, values[k])) {
-      case ParseResult::kOk:
-        break;
+      case ParseResult::kOk: break;
       case ParseResult::kNotANumber:
         throw DataError(where() + ": " + Quote(text) + " is not a number");
       case ParseResult::kNotFinite:

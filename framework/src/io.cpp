@@ -16,11 +16,16 @@ namespace fdi {
 namespace fs = std::filesystem;
 
 namespace {
-std::string Errno() { return std::strerror(errno); }
+std::string Errno() {
+  return std::strerror(errno);
+}
 
 fs::path Sibling(const fs::path& target, std::string_view tag) {
   fs::path p = target;
-  p += "." + std::string(tag) + "." + std::to_string(::getpid());
+  p += ".";
+  p += tag;
+  p += ".";
+  p += std::to_string(::getpid());
   return p;
 }
 }  // namespace
@@ -47,7 +52,8 @@ void WriteFileAtomically(const fs::path& file, std::string_view content) {
 
 std::string ReadTextFile(const fs::path& file) {
   std::error_code ec;
-  if (fs::is_directory(file, ec)) throw DataError("'" + file.string() + "' is a folder, not a file.");
+  if (fs::is_directory(file, ec))
+    throw DataError("'" + file.string() + "' is a folder, not a file.");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw DataError("Cannot open '" + file.string() + "': " + Errno() + ".");
   std::ostringstream text;
@@ -91,7 +97,9 @@ RunFolder::~RunFolder() {
   }
 }
 
-fs::path RunFolder::File(std::string_view name) const { return staging_ / name; }
+fs::path RunFolder::File(std::string_view name) const {
+  return staging_ / name;
+}
 
 void RunFolder::Commit() {
   FDI_DEMAND(!committed_, "a run folder is committed once");
@@ -101,8 +109,8 @@ void RunFolder::Commit() {
     if (!force_) {
       committed_ = true;  // keep the staging folder: it holds the results
       throw RunError("The run folder '" + target_.string() +
-                     "' appeared while the run went on; the results stay in '" +
-                     staging_.string() + "'.");
+                     "' appeared while the run went on; the results stay in '" + staging_.string() +
+                     "'.");
     }
     old = Sibling(target_, "old");
     fs::remove_all(old, ec);

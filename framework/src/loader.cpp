@@ -16,7 +16,9 @@ namespace fdi {
 
 namespace fs = std::filesystem;
 
-const char* HostFingerprint() { return FDI_BUILD_FINGERPRINT; }
+const char* HostFingerprint() {
+  return FDI_BUILD_FINGERPRINT;
+}
 
 namespace {
 
@@ -151,7 +153,9 @@ PluginLoader::PluginLoader(const std::vector<std::string>& plugin_path, bool use
 
 PluginLoader::PluginLoader(BuiltInTag) : built_in_(true) {}
 
-PluginLoader PluginLoader::BuiltIn() { return PluginLoader(BuiltInTag{}); }
+PluginLoader PluginLoader::BuiltIn() {
+  return PluginLoader(BuiltInTag{});
+}
 
 std::string PluginLoader::Searched() const {
   if (built_in_) {
@@ -230,7 +234,8 @@ std::shared_ptr<const Plugin> PluginLoader::OpenFile(const fs::path& file,
   for (const char* symbol : {"fdi_plugin_info", "fdi_plugin_create"}) {
     if (!library->has(symbol)) {
       throw ConfigError("'" + file.string() + "' is not an fdi plugin: it has no symbol '" +
-                        symbol + "' (a plugin ends with the line FDI_PLUGIN(Class, version, "
+                        symbol +
+                        "' (a plugin ends with the line FDI_PLUGIN(Class, version, "
                         "description)).");
     }
   }

@@ -44,11 +44,12 @@ void NetworkView::Check() const {
     const DenseLayer& layer = layers[l];
     const std::string name = "layer " + std::to_string(l + 1);
     if (layer.weights.cols() != width) {
-      fail(name + " takes " + std::to_string(layer.weights.cols()) + " inputs, the previous stage gives " +
-           std::to_string(width));
+      fail(name + " takes " + std::to_string(layer.weights.cols()) +
+           " inputs, the previous stage gives " + std::to_string(width));
     }
     if (layer.bias.size() != layer.weights.rows()) fail(name + " has a bias of the wrong size");
-    if (!layer.weights.allFinite() || !layer.bias.allFinite()) fail(name + " has a non-finite value");
+    if (!layer.weights.allFinite() || !layer.bias.allFinite())
+      fail(name + " has a non-finite value");
     width = layer.weights.rows();
   }
   if (width != output_offset.size()) fail("the last layer's width differs from the output count");

@@ -164,8 +164,7 @@ std::string ParamSpec::Check(std::string_view value) const {
       number = static_cast<double>(*v);
       break;
     }
-    case ParamType::kBool:
-      return parse::Bool(value) ? "" : Expected();
+    case ParamType::kBool: return parse::Bool(value) ? "" : Expected();
     case ParamType::kString: {
       const std::string t = parse::Trim(value);
       if (t.empty()) return Expected();
@@ -174,10 +173,8 @@ std::string ParamSpec::Check(std::string_view value) const {
       }
       return "";
     }
-    case ParamType::kList:
-      return "";
-    case ParamType::kPath:
-      return parse::Trim(value).empty() ? Expected() : "";
+    case ParamType::kList: return "";
+    case ParamType::kPath: return parse::Trim(value).empty() ? Expected() : "";
   }
   if (number < min_ || number > max_) return Expected();
   return "";

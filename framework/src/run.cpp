@@ -18,8 +18,9 @@ nlohmann::json MakeSummary(const Chain& chain, const RunResult& result) {
   summary["seed"] = result.seed;
   summary["compute_seconds"] = result.compute_seconds;
   summary["compute_seconds_per_sample"] =
-      result.metrics.samples > 0 ? result.compute_seconds / static_cast<double>(result.metrics.samples)
-                                 : 0.0;
+      result.metrics.samples > 0
+          ? result.compute_seconds / static_cast<double>(result.metrics.samples)
+          : 0.0;
   summary["warmup_samples"] = chain.warmup_samples();
   nlohmann::json config = nlohmann::json::object();
   for (const auto& params : chain.resolved()) {
@@ -35,8 +36,12 @@ nlohmann::json MakeSummary(const Chain& chain, const RunResult& result) {
   summary["calibration"] = chain.calibration();
   nlohmann::json tests = nlohmann::json::array();
   for (const auto& t : chain.tests()) {
-    tests.push_back({{"section", t.section}, {"residual", t.residual}, {"threshold", t.threshold},
-                     {"detector", t.detector}, {"gates", t.gates}, {"faults", t.faults}});
+    tests.push_back({{"section", t.section},
+                     {"residual", t.residual},
+                     {"threshold", t.threshold},
+                     {"detector", t.detector},
+                     {"gates", t.gates},
+                     {"faults", t.faults}});
   }
   summary["tests"] = std::move(tests);
   summary["fdi_version"] = FDI_VERSION;
@@ -116,9 +121,9 @@ void PrintDetectionTable(std::ostream& out, const MetricsSummary& m) {
   }
   if (m.episodes.empty()) out << "| (no fault episodes in the ground truth) | | | | | |\n";
   out << "\nfalse alarms: " << m.false_alarms << " in " << Number(m.fault_free_s / 3600.0)
-      << " fault-free hours (" << Number(m.false_alarms_per_hour) << " per hour); alarms in all: "
-      << m.alarms << "; blind time: " << Number(m.blind_time_s, 6) << " s of "
-      << Number(m.duration_s, 6) << " s\n";
+      << " fault-free hours (" << Number(m.false_alarms_per_hour)
+      << " per hour); alarms in all: " << m.alarms << "; blind time: " << Number(m.blind_time_s, 6)
+      << " s of " << Number(m.duration_s, 6) << " s\n";
 }
 
 void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
@@ -146,9 +151,13 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
       compute += run.compute_seconds;
     }
     out << "| " << row.chain << " | " << row.runs.size() << " | " << episodes << " | " << detected
-        << " | " << (episodes > 0 ? Number(static_cast<double>(detected) / static_cast<double>(episodes)) : "-")
+        << " | "
+        << (episodes > 0 ? Number(static_cast<double>(detected) / static_cast<double>(episodes))
+                         : "-")
         << " | " << (delays.empty() ? "-" : Number(Median(delays), 6)) << " | " << false_alarms
-        << " | " << (fault_free > 0 ? Number(static_cast<double>(false_alarms) / (fault_free / 3600.0)) : "-")
+        << " | "
+        << (fault_free > 0 ? Number(static_cast<double>(false_alarms) / (fault_free / 3600.0))
+                           : "-")
         << " | " << (duration > 0 ? Number(blind / duration) : "-") << " | "
         << (samples > 0 ? Number(1e6 * compute / static_cast<double>(samples)) : "-") << " |\n";
   }

@@ -57,14 +57,18 @@ void Stage::Prepare(double sample_period) {
   DoPrepare();
 }
 
-void Stage::Reset() { DoReset(); }
+void Stage::Reset() {
+  DoReset();
+}
 
 void Stage::BindNetwork(const std::string& model_section, const NetworkView& view) {
   view.Check();
   DoBindNetwork(model_section, view);
 }
 
-bool Stage::needs_calibration() const { return !calibration_finished_ && DoNeedsCalibration(); }
+bool Stage::needs_calibration() const {
+  return !calibration_finished_ && DoNeedsCalibration();
+}
 
 void Stage::ObserveCalibration(std::span<const double> in) {
   FDI_DEMAND(in.size() == inputs_.size(), "calibration passes one value per declared input");
@@ -76,12 +80,16 @@ void Stage::FinishCalibration() {
   calibration_finished_ = true;
 }
 
-nlohmann::json Stage::calibration() const { return DoCalibration(); }
+nlohmann::json Stage::calibration() const {
+  return DoCalibration();
+}
 
 Plant::Plant(const Params& params) : Stage(Role::kPlant, params) {}
 Plant::~Plant() = default;
 
-void Plant::Start(std::uint64_t seed) { DoStart(seed); }
+void Plant::Start(std::uint64_t seed) {
+  DoStart(seed);
+}
 
 bool Plant::Step(std::span<double> out) {
   CheckSpans(0, out.size());
@@ -125,11 +133,11 @@ TrainSummary Model::Train(const TrainingSet& data) {
       data.validation_inputs.cols() != data.inputs.cols() ||
       data.validation_targets.cols() != data.targets.cols() ||
       data.validation_inputs.rows() != data.validation_targets.rows()) {
-    throw Error("[" + section() + "]: the training set has " + std::to_string(rows) +
-                " rows of " + std::to_string(data.inputs.cols()) + " inputs and " +
+    throw Error("[" + section() + "]: the training set has " + std::to_string(rows) + " rows of " +
+                std::to_string(data.inputs.cols()) + " inputs and " +
                 std::to_string(data.targets.cols()) + " targets; the model needs " +
-                std::to_string(inputs().size()) + " inputs and " +
-                std::to_string(targets_.size()) + " targets and at least one row.");
+                std::to_string(inputs().size()) + " inputs and " + std::to_string(targets_.size()) +
+                " targets and at least one row.");
   }
   if (!data.inputs.allFinite() || !data.targets.allFinite()) {
     throw Error("[" + section() + "]: the training set has a non-finite value.");
@@ -137,8 +145,12 @@ TrainSummary Model::Train(const TrainingSet& data) {
   return DoTrain(data);
 }
 
-void Model::Save(const std::filesystem::path& file) const { DoSave(file); }
-void Model::Load(const std::filesystem::path& file) { DoLoad(file); }
+void Model::Save(const std::filesystem::path& file) const {
+  DoSave(file);
+}
+void Model::Load(const std::filesystem::path& file) {
+  DoLoad(file);
+}
 
 TrainSummary Model::DoTrain(const TrainingSet&) {
   FDI_DEMAND(false, "a trainable model overrides DoTrain");
@@ -169,8 +181,8 @@ bool Threshold::Evaluate(std::span<const double> in, std::span<double> out) {
   CheckSpans(in.size(), out.size());
   const bool evaluated = DoEvaluate(in, out);
   if (evaluated && !(out[0] <= out[1])) {
-    throw Error("[" + section() + "] (plugin " + plugin() + "): limits lo = " +
-                parse::Format(out[0]) + " and hi = " + parse::Format(out[1]) +
+    throw Error("[" + section() + "] (plugin " + plugin() +
+                "): limits lo = " + parse::Format(out[0]) + " and hi = " + parse::Format(out[1]) +
                 " are not ordered (lo must not exceed hi).");
   }
   return evaluated;

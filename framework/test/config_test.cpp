@@ -64,7 +64,9 @@ std::string ConfigErrorOf(F&& f) {
   return "";
 }
 
-Config Parse(const std::string& text) { return Config::FromText(text, "chain.ini", "/base/dir"); }
+Config Parse(const std::string& text) {
+  return Config::FromText(text, "chain.ini", "/base/dir");
+}
 
 // A schema like a small model plugin's.
 ParamSchema ModelSchema() {
@@ -317,8 +319,8 @@ TEST(Config, ValueOfMissingKeyOrSectionIsEmpty) {
 }
 
 TEST(Config, SectionsWithPrefixMatchesExactPrefixInFileOrder) {
-  const Config c = Parse(
-      "[model.b]\n[models.b]\n[model]\n[run]\n[model.a]\n[xmodel.c]\n[model.a.deep]\n");
+  const Config c =
+      Parse("[model.b]\n[models.b]\n[model]\n[run]\n[model.a]\n[xmodel.c]\n[model.a.deep]\n");
   EXPECT_THAT(c.SectionsWithPrefix("model"), ElementsAre("model.b", "model.a", "model.a.deep"));
   EXPECT_THAT(c.SectionsWithPrefix("models"), ElementsAre("models.b"));
   EXPECT_TRUE(c.SectionsWithPrefix("mode").empty());
@@ -409,7 +411,8 @@ TEST(Config, ResolveDuplicateKeyNamesBothOrigins) {
 
 TEST(Config, ResolveCollectsRepeatableKeysInOrder) {
   const ParamSchema schema = ModelSchema();
-  const Config c = Parse("[model.a]\nresidual = r\ngate = g3\ngate = g1\n[x]\n[model.a]\ngate = g2\n");
+  const Config c =
+      Parse("[model.a]\nresidual = r\ngate = g3\ngate = g1\n[x]\n[model.a]\ngate = g2\n");
   const Params p = Resolve(c, "model.a", schema, "mlp");
   EXPECT_THAT(p.GetAll("gate"), ElementsAre("g3", "g1", "g2"));
   EXPECT_EQ(p.GetString("gate"), "g2");
@@ -516,7 +519,8 @@ TEST(Config, ToIniRoundTripsThroughFromTextAndResolve) {
     const std::string text = "[model.a]\nplugin = mlp\nresidual = r" + std::to_string(round) +
                              "\nwindow = 7\ngate = g1\ngate = g2\nfile = sub/m.json\n"
                              "inputs = U_m[-25]   Y_m\n"
-                             "[run]\nx = " + parse::Format(x) + "\nn = " + std::to_string(n) +
+                             "[run]\nx = " +
+                             parse::Format(x) + "\nn = " + std::to_string(n) +
                              "\nflag = " + (flag ? "on" : "no") + "\n";
     const Config first = Config::FromText(text, "a.ini", "/root/conf");
     const std::vector<Params> resolved = {Resolve(first, "model.a", schema, "mlp"),

@@ -22,7 +22,9 @@ struct Trace {
   std::string warmup = {};
 };
 
-bool On(const std::string& channel, std::size_t k) { return !channel.empty() && channel[k] == '1'; }
+bool On(const std::string& channel, std::size_t k) {
+  return !channel.empty() && channel[k] == '1';
+}
 
 // Feeds `trace` to `metrics`, sample k at t = (first + k) * ts.
 void Feed(MetricsAccumulator& metrics, double ts, const Trace& trace, std::size_t first = 0) {

@@ -148,7 +148,8 @@ NetworkView SmallNet() {
   net.input_scale = Eigen::VectorXd::Ones(3);
   net.output_offset = Eigen::VectorXd::Zero(2);
   net.output_scale = Eigen::VectorXd::Ones(2);
-  DenseLayer hidden{Eigen::MatrixXd::Constant(4, 3, 0.5), Eigen::VectorXd::Zero(4), Activation::kTanh};
+  DenseLayer hidden{Eigen::MatrixXd::Constant(4, 3, 0.5), Eigen::VectorXd::Zero(4),
+                    Activation::kTanh};
   DenseLayer out{Eigen::MatrixXd::Constant(2, 4, 0.25), Eigen::VectorXd::Zero(2),
                  Activation::kIdentity};
   net.layers = {hidden, out};
@@ -192,10 +193,10 @@ TEST(NetworkView, EvaluateOfHandComputedNet) {
   net.outputs = {"y"};
   net.input_offset = Eigen::VectorXd::Constant(1, 1.0);
   net.input_scale = Eigen::VectorXd::Constant(1, 4.0);
-  net.layers = {DenseLayer{Eigen::MatrixXd::Constant(1, 1, 0.5), Eigen::VectorXd::Zero(1),
-                           Activation::kTanh},
-                DenseLayer{Eigen::MatrixXd::Constant(1, 1, 1.0), Eigen::VectorXd::Constant(1, 0.25),
-                           Activation::kIdentity}};
+  net.layers = {
+      DenseLayer{Eigen::MatrixXd::Constant(1, 1, 0.5), Eigen::VectorXd::Zero(1), Activation::kTanh},
+      DenseLayer{Eigen::MatrixXd::Constant(1, 1, 1.0), Eigen::VectorXd::Constant(1, 0.25),
+                 Activation::kIdentity}};
   net.output_offset = Eigen::VectorXd::Constant(1, 3.0);
   net.output_scale = Eigen::VectorXd::Constant(1, 2.0);
   const Eigen::VectorXd y = net.Evaluate(Eigen::VectorXd::Constant(1, 1.5));
@@ -280,7 +281,9 @@ TEST(NetworkView, FoldedChecksTheNetFirst) {
 
 // ---- Check -----------------------------------------------------------------------------------
 
-TEST(NetworkView, CheckAcceptsValidNet) { EXPECT_NO_THROW(SmallNet().Check()); }
+TEST(NetworkView, CheckAcceptsValidNet) {
+  EXPECT_NO_THROW(SmallNet().Check());
+}
 
 TEST(NetworkView, CheckRejectsNoLayers) {
   NetworkView net = SmallNet();

@@ -71,8 +71,8 @@ TEST(Params, ParseDoubleRejectsTrailingGarbage) {
 }
 
 TEST(Params, ParseDoubleRejectsInfNanAndOverflow) {
-  for (const char* text : {"inf", "-inf", "+inf", "infinity", "INF", "nan", "-nan", "NaN",
-                           "1e400", "-1e400"}) {
+  for (const char* text :
+       {"inf", "-inf", "+inf", "infinity", "INF", "nan", "-nan", "NaN", "1e400", "-1e400"}) {
     SCOPED_TRACE(text);
     EXPECT_FALSE(parse::Double(text).has_value());
   }
@@ -134,7 +134,8 @@ TEST(Params, ParseBoolRejectsOtherWords) {
 }
 
 TEST(Params, ParseWordsSplitsOnAnyWhitespace) {
-  EXPECT_THAT(parse::Words("  theta_m \t Y_m\nU_m[-25]  "), ElementsAre("theta_m", "Y_m", "U_m[-25]"));
+  EXPECT_THAT(parse::Words("  theta_m \t Y_m\nU_m[-25]  "),
+              ElementsAre("theta_m", "Y_m", "U_m[-25]"));
   EXPECT_THAT(parse::Words("one"), ElementsAre("one"));
   EXPECT_TRUE(parse::Words("").empty());
   EXPECT_TRUE(parse::Words(" \t\r\n ").empty());
@@ -202,7 +203,9 @@ TEST(Params, FormatWritesShortestDecimal) {
 
 // ---- ParamSpec::Check and Expected -----------------------------------------------------------
 
-ParamSpec Spec(ParamType type) { return ParamSpec("p", type, std::nullopt, false, "", "help"); }
+ParamSpec Spec(ParamType type) {
+  return ParamSpec("p", type, std::nullopt, false, "", "help");
+}
 
 TEST(Params, CheckDouble) {
   const ParamSpec s = Spec(ParamType::kDouble);
@@ -444,7 +447,8 @@ TEST(Params, HasTellsWhetherAnOptionalIsSet) {
 
 TEST(Params, ValuesHoldsEveryKey) {
   const ParamSchema schema = GetterSchema();
-  const std::map<std::string, std::vector<std::string>> values = {{"x", {"1"}}, {"gate", {"a", "b"}}};
+  const std::map<std::string, std::vector<std::string>> values = {{"x", {"1"}},
+                                                                  {"gate", {"a", "b"}}};
   const Params p("s", "", &schema, values);
   EXPECT_EQ(p.values(), values);
 }

@@ -3,9 +3,9 @@
 // The file has a header row of channel names and one row per sample. An optional time column
 // (default `t`) gives the start time and, unless `sample_period` is set, the sample period (its
 // first step); every step must keep the period (a gap or a jitter beyond 1e-6 of the period is an
-// error naming the line). Without a time column, `sample_period` must be given. Columns named `fault_<name>` are
-// ground-truth fault flags (optional); every other column is a measured channel. The file is
-// streamed: memory does not grow with its length.
+// error naming the line). Without a time column, `sample_period` must be given. Columns named
+// `fault_<name>` are ground-truth fault flags (optional); every other column is a measured channel.
+// The file is streamed: memory does not grow with its length.
 
 #include <cmath>
 #include <optional>
@@ -18,7 +18,8 @@ namespace fdi::plugins {
 class CsvReplay final : public Plant {
  public:
   static void DeclareParams(ParamSchema& s) {
-    s.Required("file", ParamType::kPath, "", "The CSV file to replay (header row of channel names)");
+    s.Required("file", ParamType::kPath, "",
+               "The CSV file to replay (header row of channel names)");
     s.Add("time_column", "t", "",
           "Column with the sample times [s]; when the file has no such column, set sample_period");
     s.Optional("sample_period", ParamType::kDouble, "s",
@@ -59,7 +60,8 @@ class CsvReplay final : public Plant {
     const std::int64_t first_line = reader.line();
     const bool second = reader.Next(row_);
     if (period_ > 0.0) {
-      if (second) CheckStep(row_[static_cast<std::size_t>(time_column_)], start_time_, reader.line());
+      if (second)
+        CheckStep(row_[static_cast<std::size_t>(time_column_)], start_time_, reader.line());
       return;
     }
     if (!second) {
@@ -95,7 +97,8 @@ class CsvReplay final : public Plant {
   static double SnapPeriod(double step, double t0) {
     const double tolerance = 2.0 * Ulp(t0);
     for (int digits = 1; digits <= 17; ++digits) {
-      const double scale = std::pow(10.0, digits - 1 - static_cast<int>(std::floor(std::log10(step))));
+      const double scale =
+          std::pow(10.0, digits - 1 - static_cast<int>(std::floor(std::log10(step))));
       const double rounded = std::round(step * scale) / scale;
       if (std::abs(rounded - step) <= tolerance) return rounded;
     }

@@ -204,7 +204,8 @@ TEST(CsvReplay, SingleRowWithTimeColumnIsRejectedAtCreation) {
   TempDir dir;
   const std::string message = ErrorOf([&] { MakePlant(dir, "t,a\n0,1\n"); });
   EXPECT_THAT(message, HasSubstr("has a single row"));
-  EXPECT_THAT(message, HasSubstr("its time column cannot give the sample period; set sample_period"));
+  EXPECT_THAT(message,
+              HasSubstr("its time column cannot give the sample period; set sample_period"));
 }
 
 TEST(CsvReplay, SingleRowAdviceCanBeFollowed) {

@@ -73,14 +73,14 @@ class Linear final : public Model {
     summary.stop_reason = "solved (linear least squares)";
     summary.epochs = 1;
     summary.train_mse = Mse(data.inputs, data.targets);
-    summary.validation_mse =
-        data.validation_inputs.rows() > 0 ? Mse(data.validation_inputs, data.validation_targets)
-                                          : summary.train_mse;
+    summary.validation_mse = data.validation_inputs.rows() > 0
+                                 ? Mse(data.validation_inputs, data.validation_targets)
+                                 : summary.train_mse;
     summary.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (data.target_noise_std.size() > 0 && data.target_noise_std.minCoeff() > 0) {
-      const double var = data.target_noise_std.squaredNorm() /
-                         static_cast<double>(data.target_noise_std.size());
+      const double var =
+          data.target_noise_std.squaredNorm() / static_cast<double>(data.target_noise_std.size());
       summary.details["validation_mse_over_noise_variance"] = summary.validation_mse / var;
     }
     report_ = summary;
@@ -102,7 +102,8 @@ class Linear final : public Model {
     j["weights"] = nlohmann::json::array();
     for (Eigen::Index r = 0; r < weights_.rows(); ++r) {
       std::vector<double> row(weights_.cols());
-      for (Eigen::Index c = 0; c < weights_.cols(); ++c) row[static_cast<std::size_t>(c)] = weights_(r, c);
+      for (Eigen::Index c = 0; c < weights_.cols(); ++c)
+        row[static_cast<std::size_t>(c)] = weights_(r, c);
       j["weights"].push_back(row);
     }
     j["bias"] = std::vector<double>(bias_.data(), bias_.data() + bias_.size());
@@ -157,8 +158,8 @@ class Linear final : public Model {
           weights(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
         }
       }
-      const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(
-          bias.data(), static_cast<Eigen::Index>(bias.size()));
+      const Eigen::VectorXd b =
+          Eigen::Map<const Eigen::VectorXd>(bias.data(), static_cast<Eigen::Index>(bias.size()));
       if (!weights.allFinite() || !b.allFinite()) {
         throw DataError(where + " holds a non-finite weight.");
       }

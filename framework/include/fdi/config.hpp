@@ -14,8 +14,8 @@ namespace fdi {
 struct ConfigEntry {
   std::string key;
   std::string value;
-  std::string origin;               // "chain.ini:12" or "--set model.speed.hidden=20"
-  std::filesystem::path base_dir;   // relative paths in the value are taken from here
+  std::string origin;              // "chain.ini:12" or "--set model.speed.hidden=20"
+  std::filesystem::path base_dir;  // relative paths in the value are taken from here
 };
 
 struct ConfigSection {

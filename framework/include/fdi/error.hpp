@@ -48,8 +48,7 @@ namespace detail {
 
 /// Aborts with a message when an internal invariant is broken (a bug in fdi or a plugin, never
 /// something a user can cause: those throw fdi::Error).
-#define FDI_DEMAND(condition, message)                                            \
-  do {                                                                             \
-    if (!(condition)) ::fdi::detail::DemandFailed(#condition, __FILE__, __LINE__, \
-                                                  message);                        \
+#define FDI_DEMAND(condition, message)                                                      \
+  do {                                                                                      \
+    if (!(condition)) ::fdi::detail::DemandFailed(#condition, __FILE__, __LINE__, message); \
   } while (false)

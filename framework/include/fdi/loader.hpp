@@ -33,8 +33,8 @@ using Instance = std::unique_ptr<T, StageDeleter>;
 /// A plugin library opened and checked: its info record, its declared parameters, its factory.
 class FDI_EXPORT Plugin {
  public:
-  Plugin(std::shared_ptr<const void> library, const PluginInfo& info,
-         PluginCreateFunction* create, std::filesystem::path file);
+  Plugin(std::shared_ptr<const void> library, const PluginInfo& info, PluginCreateFunction* create,
+         std::filesystem::path file);
   ~Plugin();
   Plugin(const Plugin&) = delete;
   Plugin& operator=(const Plugin&) = delete;

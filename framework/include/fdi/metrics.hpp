@@ -15,27 +15,27 @@ namespace fdi {
 /// One fault episode: a maximal run of samples with the ground-truth flag `fault_<fault>` set.
 struct EpisodeResult {
   std::string fault;
-  double start_s = 0.0;  // time of the first flagged sample
-  double end_s = 0.0;    // time of the last flagged sample plus one sample period
-  bool detected = false;  // an alarm was on at some sample of the episode
-  double delay_s = 0.0;   // time of the first alarmed sample of the episode minus start_s
+  double start_s = 0.0;     // time of the first flagged sample
+  double end_s = 0.0;       // time of the last flagged sample plus one sample period
+  bool detected = false;    // an alarm was on at some sample of the episode
+  double delay_s = 0.0;     // time of the first alarmed sample of the episode minus start_s
   std::string isolated_as;  // isolation label at/after detection within the episode, "" if none
 };
 
 /// What a run's detection achieved, against ground truth (framework-owned, used by run and bench).
 struct FDI_EXPORT MetricsSummary {
   std::vector<EpisodeResult> episodes;
-  bool ground_truth = false;          // the plant gave at least one fault flag channel
+  bool ground_truth = false;  // the plant gave at least one fault flag channel
   std::int64_t samples = 0;
-  double seconds_per_sample = 0.0;    // the sample period
-  double duration_s = 0.0;            // samples * sample period
-  std::int64_t alarms = 0;            // rising edges of the alarm, anywhere
-  std::int64_t false_alarms = 0;      // rising edges at fault-free samples
-  double fault_free_s = 0.0;          // time outside episodes, their grace periods and warm-up
-  double false_alarms_per_hour = 0.0; // false_alarms / fault-free hours (0 when no such time)
+  double seconds_per_sample = 0.0;     // the sample period
+  double duration_s = 0.0;             // samples * sample period
+  std::int64_t alarms = 0;             // rising edges of the alarm, anywhere
+  std::int64_t false_alarms = 0;       // rising edges at fault-free samples
+  double fault_free_s = 0.0;           // time outside episodes, their grace periods and warm-up
+  double false_alarms_per_hour = 0.0;  // false_alarms / fault-free hours (0 when no such time)
   double alarm_time_fault_free_s = 0.0;
-  double blind_time_s = 0.0;          // time with a gate closed
-  double warmup_s = 0.0;              // time before decisions start (delay taps filling)
+  double blind_time_s = 0.0;  // time with a gate closed
+  double warmup_s = 0.0;      // time before decisions start (delay taps filling)
 
   nlohmann::json ToJson() const;
 };
@@ -56,8 +56,8 @@ class FDI_EXPORT MetricsAccumulator {
   /// One sample: `fault_flags[i]` != 0 while fault i is active; `alarm` true while any test is in
   /// alarm; `isolated` an index into labels or -1; `blind` true while a gate is closed; `warmup`
   /// true before decisions start.
-  void Observe(double t, std::span<const double> fault_flags, bool alarm, int isolated,
-               bool blind, bool warmup);
+  void Observe(double t, std::span<const double> fault_flags, bool alarm, int isolated, bool blind,
+               bool warmup);
   MetricsSummary Finish() const;
 
  private:

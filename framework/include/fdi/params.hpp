@@ -68,8 +68,9 @@ class FDI_EXPORT ParamSpec {
 /// The parameters of one plugin (or framework section), declared once.
 ///
 ///   static void DeclareParams(fdi::ParamSchema& s) {
-///     s.Add("k", 4.0, "1", "Limits are k times the fault-free residual standard deviation").Min(0);
-///     s.Required<std::string>("residual", "", "The residual channel to judge");
+///     s.Add("k", 4.0, "1", "Limits are k times the fault-free residual standard
+///     deviation").Min(0); s.Required<std::string>("residual", "", "The residual channel to
+///     judge");
 ///   }
 class FDI_EXPORT ParamSchema {
  public:

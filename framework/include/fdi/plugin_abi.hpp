@@ -26,7 +26,7 @@ namespace fdi {
 
 /// What must match between host and plugin for C++ objects to cross the boundary: compiler,
 /// standard library ABI, Boost, Eigen (and its alignment), nlohmann-json.
-#define FDI_BUILD_FINGERPRINT                                                              \
+#define FDI_BUILD_FINGERPRINT \
   "gcc " __VERSION__ "; cxx11-abi " FDI_STRINGIFY(_GLIBCXX_USE_CXX11_ABI) "; boost " BOOST_LIB_VERSION \
   "; eigen " FDI_STRINGIFY(EIGEN_WORLD_VERSION) "." FDI_STRINGIFY(EIGEN_MAJOR_VERSION) "." FDI_STRINGIFY( \
       EIGEN_MINOR_VERSION) "; eigen-align " FDI_STRINGIFY(EIGEN_MAX_ALIGN_BYTES) "; json " FDI_STRINGIFY( \
@@ -53,10 +53,14 @@ FDI_EXPORT const char* HostFingerprint();
 namespace detail {
 template <class T>
 constexpr Role RoleOf() {
-  if constexpr (std::is_base_of_v<Plant, T>) return Role::kPlant;
-  else if constexpr (std::is_base_of_v<Model, T>) return Role::kModel;
-  else if constexpr (std::is_base_of_v<ResidualGenerator, T>) return Role::kResidualGenerator;
-  else if constexpr (std::is_base_of_v<Threshold, T>) return Role::kThreshold;
+  if constexpr (std::is_base_of_v<Plant, T>)
+    return Role::kPlant;
+  else if constexpr (std::is_base_of_v<Model, T>)
+    return Role::kModel;
+  else if constexpr (std::is_base_of_v<ResidualGenerator, T>)
+    return Role::kResidualGenerator;
+  else if constexpr (std::is_base_of_v<Threshold, T>)
+    return Role::kThreshold;
   else {
     static_assert(std::is_base_of_v<ChangeDetector, T>,
                   "an fdi plugin class derives from one of the five roles");
@@ -72,4 +76,3 @@ struct FDI_EXPORT StaticRegistration {
 }  // namespace detail
 
 }  // namespace fdi
-
