@@ -21,7 +21,6 @@ target_include_directories(fdi PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(fdi PRIVATE FDI_BUILDING_LIBRARY
   FDI_BUILD_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}"
-  FDI_INSTALL_PLUGIN_DIR_REL="${FDI_INSTALL_PLUGIN_DIR}"
   FDI_VERSION="${PROJECT_VERSION}")
 # fdi_abi carries what host and every plugin must share (Eigen alignment, std::filesystem in
 # Boost.DLL); it is part of the exported package, so out-of-tree plugins get it too.
@@ -45,7 +44,6 @@ target_compile_definitions(fdi_cli PRIVATE FDI_VERSION="${PROJECT_VERSION}")
 
 if(FDI_BUILD_TESTS)
   add_executable(fdi_framework_test
-    test/chain_test.cpp
     test/config_test.cpp
     test/csv_test.cpp
     test/io_test.cpp

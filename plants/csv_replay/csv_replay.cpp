@@ -95,6 +95,7 @@ class CsvReplay final : public Plant {
   // The first step of large time stamps is off by their rounding: take the decimal with the
   // fewest digits within two ulps of t0 (0.00099992752 s at t0 = 1.7e9 s is 0.001 s).
   static double SnapPeriod(double step, double t0) {
+    if (!(step > 0.0) || !std::isfinite(step)) return step;  // refused by the caller
     const double tolerance = 2.0 * Ulp(t0);
     for (int digits = 1; digits <= 17; ++digits) {
       const double scale =
