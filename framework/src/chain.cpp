@@ -113,6 +113,21 @@ struct Slot {
   Instance<Stage> stage;
   std::vector<double> in;
   bool flag = false;  // threshold: evaluated at this sample; detector: active
+
+  // One sample of the stage, from the gathered inputs `in` into `out`.
+  void Step(std::span<double> out) {
+    switch (stage->role()) {
+      case Role::kModel: static_cast<Model&>(*stage).Predict(in, out); break;
+      case Role::kResidualGenerator:
+        static_cast<ResidualGenerator&>(*stage).Compute(in, out);
+        break;
+      case Role::kThreshold: flag = static_cast<Threshold&>(*stage).Evaluate(in, out); break;
+      case Role::kChangeDetector:
+        flag = static_cast<ChangeDetector&>(*stage).Update(in, out);
+        break;
+      case Role::kPlant: FDI_DEMAND(false, "the plant is not a slot");
+    }
+  }
 };
 
 // A test resolved to bus indices.
@@ -183,6 +198,7 @@ struct Chain::Impl {
   Plant* plant = nullptr;
   std::vector<Slot> slots;
   std::vector<TestSlot> tests;
+  std::vector<TestSpec> test_specs;
   std::vector<std::string> isolation_labels;
   std::vector<std::pair<std::uint64_t, int>> signatures;  // fault class signature -> label
   int unknown_label = -1;
@@ -500,6 +516,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
     w.names.push_back(section + ".alarm");
     w.kinds.push_back(ChannelKind::kDerived);
     w.producer.push_back(-1);
+    impl->test_specs.push_back(t.spec);
     impl->tests.push_back(std::move(t));
   }
   w.names.push_back("blind");
@@ -554,10 +571,7 @@ std::vector<Stage*> Chain::stages() const {
 }
 
 const std::vector<TestSpec>& Chain::tests() const {
-  static thread_local std::vector<TestSpec> specs;
-  specs.clear();
-  for (const auto& t : impl_->tests) specs.push_back(t.spec);
-  return specs;
+  return impl_->test_specs;
 }
 
 const std::vector<std::string>& Chain::channel_names() const {
@@ -792,19 +806,7 @@ void Chain::Impl::Calibrate() {
             continue;
           }
           const std::span<double> out(w.bus.data() + w.out_begin[s], slot.stage->outputs().size());
-          switch (slot.stage->role()) {
-            case Role::kModel: static_cast<Model&>(*slot.stage).Predict(slot.in, out); break;
-            case Role::kResidualGenerator:
-              static_cast<ResidualGenerator&>(*slot.stage).Compute(slot.in, out);
-              break;
-            case Role::kThreshold:
-              static_cast<Threshold&>(*slot.stage).Evaluate(slot.in, out);
-              break;
-            case Role::kChangeDetector:
-              static_cast<ChangeDetector&>(*slot.stage).Update(slot.in, out);
-              break;
-            case Role::kPlant: break;
-          }
+          slot.Step(out);
           w.Push(static_cast<int>(s) + 1, k);
         }
       }
@@ -888,19 +890,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
         w.Gather(current, k, slot.in);
         const std::span<double> out(w.bus.data() + w.out_begin[current],
                                     slot.stage->outputs().size());
-        switch (slot.stage->role()) {
-          case Role::kModel: static_cast<Model&>(*slot.stage).Predict(slot.in, out); break;
-          case Role::kResidualGenerator:
-            static_cast<ResidualGenerator&>(*slot.stage).Compute(slot.in, out);
-            break;
-          case Role::kThreshold:
-            slot.flag = static_cast<Threshold&>(*slot.stage).Evaluate(slot.in, out);
-            break;
-          case Role::kChangeDetector:
-            slot.flag = static_cast<ChangeDetector&>(*slot.stage).Update(slot.in, out);
-            break;
-          case Role::kPlant: break;
-        }
+        slot.Step(out);
         for (const double v : out) {
           if (std::isnan(v)) throw RunError("it wrote NaN");
         }
