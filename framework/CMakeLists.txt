@@ -52,5 +52,6 @@ if(FDI_BUILD_TESTS)
     test/params_test.cpp
   )
   target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
+  target_include_directories(fdi_framework_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   gtest_discover_tests(fdi_framework_test DISCOVERY_TIMEOUT 60)
 endif()

@@ -231,13 +231,7 @@ output = first
 std::string BuildError(const std::string& extra) {
   testing::TempDir dir;
   WriteRecordings(dir);
-  try {
-    Build(dir, extra);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ConfigError";
-  return "";
+  return testing::ConfigErrorOf([&] { Build(dir, extra); });
 }
 
 TEST(Chain, CycleIsRefused) {

@@ -20,22 +20,11 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
+using ::fdi::testing::ConfigErrorOf;
 using ::testing::HasSubstr;
 
 PluginLoader TestLoader() {
   return PluginLoader({FDI_TEST_PLUGIN_DIR, FDI_SHIPPED_PLUGIN_DIR}, /*use_environment=*/false);
-}
-
-// The message of the ConfigError that `f` throws.
-template <class F>
-std::string ConfigErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ConfigError thrown";
-  return "";
 }
 
 bool Mapped(const std::string& library_file) {

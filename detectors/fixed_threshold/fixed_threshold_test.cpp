@@ -19,6 +19,7 @@
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ErrorOf;
 using ::fdi::testing::MakeStage;
 using ::testing::HasSubstr;
 
@@ -26,16 +27,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Instance<Threshold> MakeThreshold(const std::string& keys) {
   return MakeStage<Threshold>("[threshold.r]\nplugin = fixed_threshold\n" + keys, "threshold.r");
-}
-
-template <class F>
-std::string ErrorOf(F&& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 struct Limits {

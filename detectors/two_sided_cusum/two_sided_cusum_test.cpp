@@ -23,6 +23,7 @@
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ErrorOf;
 using ::fdi::testing::MakeStage;
 using ::testing::HasSubstr;
 
@@ -45,16 +46,6 @@ Out Update(ChangeDetector& d, double x) {
   std::vector<double> out(d.outputs().size(), std::numeric_limits<double>::quiet_NaN());
   const bool active = d.Update(std::span<const double>(&x, 1), out);
   return {active, out[0], out[1], out[2]};
-}
-
-template <class F>
-std::string ErrorOf(F&& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 void Calibrate(ChangeDetector& d, const std::vector<double>& x) {

@@ -2,60 +2,33 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <limits>
 #include <random>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "fdi/error.hpp"
+#include "fdi_test_support.hpp"
 
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ReadText;
+using ::fdi::testing::TempDir;
 using ::testing::HasSubstr;
 
 constexpr std::size_t kBufferSize = std::size_t{1} << 20;  // CsvReader's buffer.
-
-// A fresh directory under /tmp, removed with everything in it at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = "/tmp/fdi_csv_test_XXXXXX";
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    std::filesystem::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
 
 void WriteFile(const std::filesystem::path& path, const std::string& content) {
   std::ofstream out(path, std::ios::binary);
   out << content;
   ASSERT_TRUE(out.good()) << path;
-}
-
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 // The message of the DataError that reading all of `path` throws, or "" when none is thrown.
@@ -419,7 +392,7 @@ TEST(CsvWriter, WritesHeaderAndShortestNumbers) {
   writer.Write(std::vector<double>{0.1, 100});
   writer.Write(std::vector<double>{1e300, -2.5});
   writer.Close();
-  EXPECT_EQ(ReadFile(path), "time,x\n0.1,100\n1e+300,-2.5\n");
+  EXPECT_EQ(ReadText(path), "time,x\n0.1,100\n1e+300,-2.5\n");
 }
 
 TEST(CsvWriter, RoundTripsRandomDoublesBitExact) {
@@ -492,7 +465,7 @@ TEST(CsvWriter, EqualRowsGiveEqualBytes) {
     writer.Write(std::vector<double>{1.0 / 3.0, 2e-310});
     writer.Close();
   }
-  EXPECT_EQ(ReadFile(dir / "one.csv"), ReadFile(dir / "two.csv"));
+  EXPECT_EQ(ReadText(dir / "one.csv"), ReadText(dir / "two.csv"));
 }
 
 TEST(CsvWriter, DestructorClosesWithoutClose) {
@@ -503,7 +476,7 @@ TEST(CsvWriter, DestructorClosesWithoutClose) {
     writer.Write(std::vector<double>{1});
     writer.Write(std::vector<double>{2});
   }
-  EXPECT_EQ(ReadFile(path), "a\n1\n2\n");
+  EXPECT_EQ(ReadText(path), "a\n1\n2\n");
 }
 
 TEST(CsvWriter, CloseTwiceIsHarmless) {
@@ -512,7 +485,7 @@ TEST(CsvWriter, CloseTwiceIsHarmless) {
   CsvWriter writer(path, {"a"});
   writer.Close();
   EXPECT_NO_THROW(writer.Close());
-  EXPECT_EQ(ReadFile(path), "a\n");
+  EXPECT_EQ(ReadText(path), "a\n");
 }
 
 TEST(CsvWriter, ThrowsWhenDirectoryMissing) {

@@ -2,47 +2,25 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <random>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "fdi/error.hpp"
+#include "fdi_test_support.hpp"
 
 namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
+using ::fdi::testing::ReadText;
+using ::fdi::testing::TempDir;
+using ::fdi::testing::WriteText;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
-
-// A fresh directory under /tmp, removed with everything in it at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = "/tmp/fdi_io_test_XXXXXX";
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 // The names in `dir`, sorted (hidden ones included).
 std::vector<std::string> Names(const fs::path& dir) {
@@ -63,16 +41,6 @@ std::vector<std::string> Tree(const fs::path& dir) {
   return names;
 }
 
-std::string Slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void Put(const fs::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-}
-
 // A binary string of every byte value, in a random order (fixed seed).
 std::string Bytes(std::size_t size, unsigned seed) {
   std::mt19937 rng(seed);
@@ -88,7 +56,7 @@ TEST(Io, WriteFileAtomicallyWritesContent) {
   TempDir dir;
   const std::string content = "line 1\r\nline 2\n" + std::string(1, '\0') + Bytes(70000, 1);
   WriteFileAtomically(dir / "out.bin", content);
-  EXPECT_EQ(Slurp(dir / "out.bin"), content);
+  EXPECT_EQ(ReadText(dir / "out.bin"), content);
 }
 
 TEST(Io, WriteFileAtomicallyWritesEmptyContent) {
@@ -100,9 +68,9 @@ TEST(Io, WriteFileAtomicallyWritesEmptyContent) {
 
 TEST(Io, WriteFileAtomicallyReplacesExistingFile) {
   TempDir dir;
-  Put(dir / "out.txt", std::string(1000, 'o'));
+  WriteText(dir / "out.txt", std::string(1000, 'o'));
   WriteFileAtomically(dir / "out.txt", "new");
-  EXPECT_EQ(Slurp(dir / "out.txt"), "new");
+  EXPECT_EQ(ReadText(dir / "out.txt"), "new");
 }
 
 TEST(Io, WriteFileAtomicallyLeavesNoTemporaryFile) {
@@ -144,13 +112,13 @@ TEST(Io, WriteFileAtomicallyOverAFolderThrowsAndLeavesNoTemporary) {
 TEST(Io, ReadTextFileReadsWholeFileExactly) {
   TempDir dir;
   const std::string content = "a\r\nb\n" + std::string(3, '\0') + Bytes(200000, 2);
-  Put(dir / "in.bin", content);
+  WriteText(dir / "in.bin", content);
   EXPECT_EQ(ReadTextFile(dir / "in.bin"), content);
 }
 
 TEST(Io, ReadTextFileReadsEmptyFile) {
   TempDir dir;
-  Put(dir / "empty.txt", "");
+  WriteText(dir / "empty.txt", "");
   EXPECT_EQ(ReadTextFile(dir / "empty.txt"), "");
 }
 
@@ -183,7 +151,7 @@ TEST(Io, RunFolderRefusesExistingTargetWithoutForce) {
   TempDir dir;
   const fs::path target = dir / "run";
   fs::create_directory(target);
-  Put(target / "old.txt", "old");
+  WriteText(target / "old.txt", "old");
   try {
     RunFolder folder(target, false);
     FAIL() << "expected a ConfigError";
@@ -193,7 +161,7 @@ TEST(Io, RunFolderRefusesExistingTargetWithoutForce) {
   }
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
   EXPECT_THAT(Tree(target), ElementsAre("old.txt"));
-  EXPECT_EQ(Slurp(target / "old.txt"), "old");
+  EXPECT_EQ(ReadText(target / "old.txt"), "old");
 }
 
 TEST(Io, RunFolderWritesToStagingAndTargetAppearsAtCommit) {
@@ -213,7 +181,7 @@ TEST(Io, RunFolderWritesToStagingAndTargetAppearsAtCommit) {
   folder.Commit();
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
   EXPECT_THAT(Tree(target), ElementsAre("config.ini", "result.csv"));
-  EXPECT_EQ(Slurp(target / "result.csv"), "t,x\n");
+  EXPECT_EQ(ReadText(target / "result.csv"), "t,x\n");
   EXPECT_FALSE(fs::exists(file.parent_path()));
 }
 
@@ -225,7 +193,7 @@ TEST(Io, RunFolderCreatesMissingParents) {
     WriteFileAtomically(folder.File("x.txt"), "x");
     folder.Commit();
   }
-  EXPECT_EQ(Slurp(target / "x.txt"), "x");
+  EXPECT_EQ(ReadText(target / "x.txt"), "x");
   EXPECT_THAT(Names(dir / "a/b"), ElementsAre("run"));
 }
 
@@ -257,20 +225,20 @@ TEST(Io, RunFolderForceReplacesExistingFolderOnlyAtCommit) {
   TempDir dir;
   const fs::path target = dir / "run";
   fs::create_directories(target / "sub");
-  Put(target / "old.txt", "old");
-  Put(target / "sub/deep.txt", "deep");
-  Put(target / "same.txt", "before");
+  WriteText(target / "old.txt", "old");
+  WriteText(target / "sub/deep.txt", "deep");
+  WriteText(target / "same.txt", "before");
 
   RunFolder folder(target, true);
   WriteFileAtomically(folder.File("new.txt"), "new");
   WriteFileAtomically(folder.File("same.txt"), "after");
   // Until Commit the old run is untouched.
   EXPECT_THAT(Tree(target), ElementsAre("old.txt", "same.txt", "sub", "sub/deep.txt"));
-  EXPECT_EQ(Slurp(target / "same.txt"), "before");
+  EXPECT_EQ(ReadText(target / "same.txt"), "before");
 
   folder.Commit();
   EXPECT_THAT(Tree(target), ElementsAre("new.txt", "same.txt"));
-  EXPECT_EQ(Slurp(target / "same.txt"), "after");
+  EXPECT_EQ(ReadText(target / "same.txt"), "after");
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
 }
 
@@ -278,7 +246,7 @@ TEST(Io, RunFolderForceWithoutCommitKeepsTheOldFolder) {
   TempDir dir;
   const fs::path target = dir / "run";
   fs::create_directory(target);
-  Put(target / "old.txt", "old");
+  WriteText(target / "old.txt", "old");
   {
     RunFolder folder(target, true);
     WriteFileAtomically(folder.File("new.txt"), "new");
@@ -300,21 +268,21 @@ TEST(Io, RunFolderForceOnMissingTargetCreatesIt) {
 TEST(Io, RunFolderRefusesRegularFileTarget) {
   TempDir dir;
   const fs::path target = dir / "run";
-  Put(target, "a file");
+  WriteText(target, "a file");
   try {
     RunFolder folder(target, false);
     FAIL() << "expected a ConfigError";
   } catch (const ConfigError& e) {
     EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
   }
-  EXPECT_EQ(Slurp(target), "a file");
+  EXPECT_EQ(ReadText(target), "a file");
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
 }
 
 TEST(Io, RunFolderForceRefusesRegularFileTarget) {
   TempDir dir;
   const fs::path target = dir / "run";
-  Put(target, "a file");
+  WriteText(target, "a file");
   try {
     RunFolder folder(target, true);
     FAIL() << "expected a ConfigError";
@@ -322,7 +290,7 @@ TEST(Io, RunFolderForceRefusesRegularFileTarget) {
     EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
     EXPECT_THAT(e.what(), HasSubstr("not a folder"));
   }
-  EXPECT_EQ(Slurp(target), "a file");
+  EXPECT_EQ(ReadText(target), "a file");
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
 }
 
@@ -341,7 +309,7 @@ TEST(Io, RunFolderCommitKeepsResultsWhenTargetAppeared) {
     EXPECT_THAT(e.what(), HasSubstr("'" + file.parent_path().string() + "'"));
   }
   EXPECT_TRUE(fs::is_empty(target));
-  EXPECT_EQ(Slurp(file), "r");
+  EXPECT_EQ(ReadText(file), "r");
 }
 
 TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
@@ -361,7 +329,7 @@ TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
                      Tree(dir / "run") == std::vector<std::string>{"a.txt"} &&
                      Names(dir.path()) == std::vector<std::string>{"run"};
   ASSERT_TRUE(clean) << why;
-  EXPECT_EQ(Slurp(dir / "run/a.txt"), "a");
+  EXPECT_EQ(ReadText(dir / "run/a.txt"), "a");
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ErrorOf;
 using ::fdi::testing::MakeStage;
 using ::fdi::testing::TempDir;
 using ::fdi::testing::WriteText;
@@ -30,17 +31,6 @@ Instance<Plant> MakePlant(const TempDir& dir, const std::string& csv,
                           const std::string& extra = "") {
   WriteText(dir / "data.csv", csv);
   return MakeStage<Plant>(PlantIni(extra), "plant", dir.path());
-}
-
-// The message of the fdi::Error that `make` throws, or "" when it throws none.
-template <class F>
-std::string ErrorOf(F&& make) {
-  try {
-    make();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 // All samples of one pass, after Start.

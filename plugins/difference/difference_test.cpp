@@ -20,6 +20,7 @@
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ConfigErrorOf;
 using ::fdi::testing::MakeStage;
 using ::testing::HasSubstr;
 
@@ -70,16 +71,13 @@ TEST(Difference, WindowOneIsMeasuredMinusEstimateExactly) {
 
 TEST(Difference, WindowIsAnIntegerOfAtLeastOne) {
   const auto error = [](const std::string& window) {
-    try {
+    return ConfigErrorOf([&] {
       MakeStage<ResidualGenerator>(
           "[residual.r]\nplugin = difference\nmeasured = a\n"
           "estimate = b\noutput = r\nwindow = " +
               window + "\n",
           "residual.r");
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+    });
   };
   EXPECT_THAT(error("0"), HasSubstr("key 'window' = '0' is not valid"));
   EXPECT_THAT(error("2.5"), HasSubstr("key 'window' = '2.5' is not valid"));

@@ -22,6 +22,7 @@
 namespace fdi {
 namespace {
 
+using ::fdi::testing::ErrorOf;
 using ::fdi::testing::MakeStage;
 using ::fdi::testing::ReadText;
 using ::fdi::testing::TempDir;
@@ -35,16 +36,6 @@ const char* const kIni = "[model.y]\nplugin = linear\ninputs = x0 x1 x2\ntarget 
 
 Instance<Model> MakeModel(const std::string& ini = kIni) {
   return MakeStage<Model>(ini, "model.y");
-}
-
-template <class F>
-std::string ErrorOf(F&& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 Eigen::MatrixXd Gaussian(Eigen::Index rows, Eigen::Index cols, std::mt19937_64& rng,

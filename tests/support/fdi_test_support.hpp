@@ -1,16 +1,21 @@
 #pragma once
 
 // Helpers shared by the tests: make a stage from INI text through the built-in plugin registry,
-// temporary folders, and small file helpers.
+// temporary folders, small file helpers, and the message of the error an action throws.
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "fdi/config.hpp"
+#include "fdi/error.hpp"
 #include "fdi/loader.hpp"
 
 namespace fdi::testing {
@@ -45,6 +50,35 @@ inline void WriteText(const std::filesystem::path& file, const std::string& text
 inline std::string ReadText(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+namespace detail {
+/// Runs `action`; the what() of the E it throws, or nothing when it throws none.
+template <class E, class F>
+std::optional<std::string> MessageOf(F&& action) {
+  try {
+    std::forward<F>(action)();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return std::nullopt;
+}
+}  // namespace detail
+
+/// Runs `action` and returns the what() of the fdi::Error it throws, or "" when it throws none.
+/// Other exceptions pass through.
+template <class F>
+std::string ErrorOf(F&& action) {
+  return detail::MessageOf<Error>(std::forward<F>(action)).value_or("");
+}
+
+/// Runs `action` and returns the what() of the ConfigError it throws; fails the test when it
+/// throws nothing. Other exceptions (other fdi::Errors too) pass through.
+template <class F>
+std::string ConfigErrorOf(F&& action) {
+  std::optional<std::string> message = detail::MessageOf<ConfigError>(std::forward<F>(action));
+  if (!message) ADD_FAILURE() << "expected a ConfigError";
+  return message.value_or("");
 }
 
 /// Creates the stage of `section` in INI `text` (which sets `plugin =`) from the plugins compiled
