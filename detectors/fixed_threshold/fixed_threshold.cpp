@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "fdi/plugin.hpp"
+#include "fdi/running_stats.hpp"
 
 namespace fdi::plugins {
 
@@ -55,37 +56,34 @@ class FixedThreshold final : public Threshold {
     return true;
   }
 
-  // Welford's running mean and variance over the fault-free residual.
+  // The mean and standard deviation of the fault-free residual.
   bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override {
-    ++n_;
-    const double delta = in[0] - mean_;
-    mean_ += delta / static_cast<double>(n_);
-    m2_ += delta * (in[0] - mean_);
-  }
+  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
   void DoFinishCalibration() override {
-    if (n_ < 2) {
+    if (stats_.count() < 2) {
       throw Error("[" + section() + "] (plugin fixed_threshold): calibration saw " +
-                  std::to_string(n_) + " fault-free samples; it needs at least 2.");
+                  std::to_string(stats_.count()) + " fault-free samples; it needs at least 2.");
     }
-    sigma_ = std::sqrt(m2_ / static_cast<double>(n_ - 1));
-    lo_ = mean_ - k_ * sigma_;
-    hi_ = mean_ + k_ * sigma_;
+    sigma_ = stats_.stddev();
+    lo_ = stats_.mean() - k_ * sigma_;
+    hi_ = stats_.mean() + k_ * sigma_;
     calibrated_ = true;
   }
   nlohmann::json DoCalibration() const override {
-    if (k_ == 0.0 && n_ == 0) return {};
-    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_},
-            {"k", k_},       {"lo", lo_},     {"hi", hi_}};
+    if (stats_.count() == 0) return {};
+    return {{"samples", stats_.count()},
+            {"mean", stats_.mean()},
+            {"sigma", sigma_},
+            {"k", k_},
+            {"lo", lo_},
+            {"hi", hi_}};
   }
 
   double lo_ = 0.0;
   double hi_ = 0.0;
   double k_ = 0.0;
   bool calibrated_ = false;
-  std::int64_t n_ = 0;
-  double mean_ = 0.0;
-  double m2_ = 0.0;
+  RunningStats stats_;
   double sigma_ = 0.0;
 };
 

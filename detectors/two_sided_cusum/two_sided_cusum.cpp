@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "fdi/plugin.hpp"
+#include "fdi/running_stats.hpp"
 
 namespace fdi::plugins {
 
@@ -65,28 +66,27 @@ class TwoSidedCusum final : public ChangeDetector {
   }
 
   bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override {
-    ++n_;
-    const double delta = in[0] - mean_;
-    mean_ += delta / static_cast<double>(n_);
-    m2_ += delta * (in[0] - mean_);
-  }
+  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
   void DoFinishCalibration() override {
-    if (n_ < 2) {
+    if (stats_.count() < 2) {
       throw Error("[" + section() + "] (plugin two_sided_cusum): calibration saw " +
-                  std::to_string(n_) + " fault-free samples; it needs at least 2.");
+                  std::to_string(stats_.count()) + " fault-free samples; it needs at least 2.");
     }
-    sigma_ = std::sqrt(m2_ / static_cast<double>(n_ - 1));
-    if (!have_target_) mu0_ = mean_;
+    sigma_ = stats_.stddev();
+    if (!have_target_) mu0_ = stats_.mean();
     const double unit = sigma_units_ ? sigma_ : 1.0;
     nu_ = drift_ * unit;
     h_ = threshold_ * unit;
     calibrated_ = true;
   }
   nlohmann::json DoCalibration() const override {
-    if (n_ == 0) return {};
-    return {{"samples", n_}, {"mean", mean_}, {"sigma", sigma_},
-            {"mu0", mu0_},   {"drift", nu_},  {"threshold", h_}};
+    if (stats_.count() == 0) return {};
+    return {{"samples", stats_.count()},
+            {"mean", stats_.mean()},
+            {"sigma", sigma_},
+            {"mu0", mu0_},
+            {"drift", nu_},
+            {"threshold", h_}};
   }
 
   double drift_;
@@ -100,9 +100,7 @@ class TwoSidedCusum final : public ChangeDetector {
   double h_ = 0.0;
   double g_pos_ = 0.0;
   double g_neg_ = 0.0;
-  std::int64_t n_ = 0;
-  double mean_ = 0.0;
-  double m2_ = 0.0;
+  RunningStats stats_;
   double sigma_ = 0.0;
 };
 
