@@ -1,1 +1,2 @@
 add_subdirectory(csv_replay)
+add_subdirectory(ship_propulsion)

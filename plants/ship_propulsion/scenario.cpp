@@ -1,0 +1,301 @@
+#include "scenario.hpp"
+
+#include <algorithm>
+#include <map>
+#include <sstream>
+
+#include "fdi/error.hpp"
+#include "fdi/params.hpp"
+
+namespace fdi::ship {
+
+const std::vector<std::pair<std::string, double>>& KnownFaults() {
+  static const std::vector<std::pair<std::string, double>> faults = {{"shaft_speed_high", 0.25},
+                                                                     {"shaft_speed_low", -0.25},
+                                                                     {"engine_gain", -0.20},
+                                                                     {"pitch_sensor", 0.1},
+                                                                     {"pitch_leak", 0.01}};
+  return faults;
+}
+
+std::vector<Profile::Step> Profile::Draw(std::mt19937_64& rng, double duration) const {
+  if (!random) return steps;
+  std::vector<Step> drawn;
+  std::uniform_real_distribution<double> level(level_lo, level_hi);
+  std::uniform_real_distribution<double> dwell(dwell_min, dwell_max);
+  for (double t = 0.0; t < duration; t += dwell(rng)) drawn.push_back({t, level(rng)});
+  return drawn;
+}
+
+namespace {
+
+const char* const kKeys[] = {"duration",
+                             "sample_period",
+                             "seed",
+                             "mode",
+                             "initial_lever",
+                             "initial_pitch",
+                             "initial_shaft_speed",
+                             "lever",
+                             "lever_levels",
+                             "lever_dwell",
+                             "pitch",
+                             "pitch_levels",
+                             "shaft_speed",
+                             "shaft_speed_levels",
+                             "dwell",
+                             "fault"};
+
+struct Line {
+  std::string value;
+  std::string where;
+};
+
+[[noreturn]] void Fail(const std::string& where, const std::string& what) {
+  throw ConfigError(where + ": " + what);
+}
+
+double Number(const Line& line, const std::string& key, double min, double max) {
+  const auto v = parse::Double(line.value);
+  if (!v || *v < min || *v > max) {
+    Fail(line.where, "scenario key '" + key + "' = '" + line.value + "' is not a number in [" +
+                         parse::Format(min) + ", " + parse::Format(max) + "].");
+  }
+  return *v;
+}
+
+std::pair<double, double> Pair(const Line& line, const std::string& key, double min) {
+  const auto words = parse::Words(line.value);
+  const auto a = words.size() == 2 ? parse::Double(words[0]) : std::nullopt;
+  const auto b = words.size() == 2 ? parse::Double(words[1]) : std::nullopt;
+  if (!a || !b || *a > *b || *a < min) {
+    Fail(line.where, "scenario key '" + key + "' = '" + line.value +
+                         "' is not two numbers 'lo hi' with " + parse::Format(min) +
+                         " <= lo <= hi.");
+  }
+  return {*a, *b};
+}
+
+Profile Steps(const Line& line, const std::string& key) {
+  Profile p;
+  p.given = true;
+  if (parse::Trim(line.value) == "random") {
+    p.random = true;
+    return p;
+  }
+  std::stringstream items(line.value);
+  std::string item;
+  double last = -1.0;
+  while (std::getline(items, item, ',')) {
+    const std::string text = parse::Trim(item);
+    const auto colon = text.find(':');
+    const auto t = colon == std::string::npos ? std::nullopt : parse::Double(text.substr(0, colon));
+    const auto v =
+        colon == std::string::npos ? std::nullopt : parse::Double(text.substr(colon + 1));
+    if (!t || !v) {
+      Fail(line.where, "scenario key '" + key + "': '" + text +
+                           "' is not a step 'time:value' (write " + key +
+                           " = 600:0.9, 1500:0.6, or " + key + " = random).");
+    }
+    if (*t < 0.0 || *t <= last) {
+      Fail(line.where, "scenario key '" + key + "': step times must increase from 0 on; '" + text +
+                           "' does not.");
+    }
+    last = *t;
+    p.steps.push_back({*t, *v});
+  }
+  if (p.steps.empty()) Fail(line.where, "scenario key '" + key + "' is empty.");
+  return p;
+}
+
+FaultSpec Fault(const Line& line) {
+  const auto words = parse::Words(line.value);
+  FaultSpec f;
+  f.origin = line.where;
+  const auto usage = [&](const std::string& why) {
+    Fail(line.where, "fault = '" + line.value + "': " + why +
+                         " (write fault = NAME START DURATION [SIZE] [key=value ...]).");
+  };
+  if (words.size() < 3) usage("too few fields");
+  f.name = words[0];
+  const auto& known = KnownFaults();
+  const auto it =
+      std::find_if(known.begin(), known.end(), [&](const auto& k) { return k.first == f.name; });
+  if (it == known.end()) {
+    std::string names;
+    for (const auto& k : known) names += " " + k.first;
+    usage("unknown fault '" + f.name + "'; the faults are:" + names);
+  }
+  f.size = it->second;
+  const auto start = parse::Double(words[1]);
+  const auto duration = parse::Double(words[2]);
+  if (!start || *start < 0.0) usage("START '" + words[1] + "' is not a time >= 0");
+  if (!duration || *duration <= 0.0) usage("DURATION '" + words[2] + "' is not a time > 0");
+  f.start = *start;
+  f.duration = *duration;
+  std::size_t i = 3;
+  if (i < words.size() && words[i].find('=') == std::string::npos) {
+    const auto size = parse::Double(words[i]);
+    if (!size) usage("SIZE '" + words[i] + "' is not a number");
+    f.size = *size;
+    ++i;
+  }
+  for (; i < words.size(); ++i) {
+    const auto eq = words[i].find('=');
+    if (eq == std::string::npos) usage("'" + words[i] + "' is not key=value");
+    const std::string key = words[i].substr(0, eq);
+    const std::string value = words[i].substr(eq + 1);
+    if (key == "kind" && f.name == "shaft_speed_low") {
+      if (value != "offset" && value != "loss") usage("kind must be offset or loss");
+      f.kind = value;
+    } else if (key == "rise" && f.name == "pitch_leak") {
+      const auto rise = parse::Double(value);
+      if (!rise || *rise < 0.0) usage("rise must be a time >= 0");
+      f.rise = *rise;
+    } else {
+      usage("fault " + f.name + " takes no key '" + key + "'" +
+            (f.name == "shaft_speed_low" ? " (it takes kind=offset|loss)"
+             : f.name == "pitch_leak"    ? " (it takes rise=SECONDS)"
+                                         : ""));
+    }
+  }
+  return f;
+}
+
+}  // namespace
+
+Scenario ParseScenario(std::string_view text, const std::string& name) {
+  std::map<std::string, Line> lines;
+  std::vector<Line> faults;
+  std::istringstream in{std::string(text)};
+  std::string raw;
+  int number = 0;
+  bool in_other_section = false;
+  while (std::getline(in, raw)) {
+    ++number;
+    const std::string where = name + ":" + std::to_string(number);
+    const std::string line = parse::Trim(std::string_view(raw).substr(0, raw.find('#')));
+    if (line.empty()) continue;
+    if (line.front() == '[') {
+      const std::string section = parse::Trim(std::string_view(line).substr(1, line.size() - 2));
+      if (line.back() != ']') Fail(where, "'" + line + "' is missing its ']'.");
+      in_other_section = section != "scenario";
+      continue;
+    }
+    if (in_other_section) continue;  // a chain config may hold the scenario in [scenario]
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) Fail(where, "'" + line + "' is not a 'key = value' line.");
+    const std::string key = parse::Trim(std::string_view(line).substr(0, eq));
+    Line entry{parse::Trim(std::string_view(line).substr(eq + 1)), where};
+    if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) {
+      std::string best;
+      std::size_t distance = 99;
+      for (const char* k : kKeys) {
+        const std::size_t d = parse::EditDistance(key, k);
+        if (d < distance) {
+          distance = d;
+          best = k;
+        }
+      }
+      Fail(where, "unknown scenario key '" + key + "'" +
+                      (distance * 3 <= std::max(key.size(), best.size()) + 1
+                           ? "; did you mean '" + best + "'?"
+                           : "."));
+    }
+    if (key == "fault") {
+      faults.push_back(entry);
+      continue;
+    }
+    if (lines.contains(key)) {
+      Fail(where, "scenario key '" + key + "' is set twice (first at " + lines[key].where + ").");
+    }
+    lines[key] = entry;
+  }
+
+  Scenario s;
+  s.name = name;
+  const auto has = [&](const std::string& key) { return lines.contains(key); };
+  if (!has("duration")) Fail(name, "the scenario needs 'duration = SECONDS'.");
+  s.duration = Number(lines["duration"], "duration", 1e-9, 1e12);
+  if (has("sample_period"))
+    s.sample_period = Number(lines["sample_period"], "sample_period", 1e-9, 1e6);
+  if (has("seed")) {
+    const auto seed = parse::Int(lines["seed"].value);
+    if (!seed || *seed < 0)
+      Fail(lines["seed"].where,
+           "scenario key 'seed' = '" + lines["seed"].value + "' is not an integer >= 0.");
+    s.seed = static_cast<std::uint64_t>(*seed);
+  }
+  if (has("mode")) {
+    const std::string mode = lines["mode"].value;
+    if (mode != "combinator" && mode != "separate") {
+      Fail(lines["mode"].where,
+           "scenario key 'mode' = '" + mode + "' is not combinator or separate.");
+    }
+    s.separate = mode == "separate";
+  }
+  const std::vector<std::string> combinator_keys = {"initial_lever", "lever", "lever_levels",
+                                                    "lever_dwell"};
+  const std::vector<std::string> separate_keys = {
+      "initial_pitch", "initial_shaft_speed", "pitch", "pitch_levels",
+      "shaft_speed",   "shaft_speed_levels",  "dwell"};
+  for (const std::string& key : s.separate ? combinator_keys : separate_keys) {
+    if (has(key)) {
+      Fail(lines[key].where, "scenario key '" + std::string(key) +
+                                 "' belongs to mode = " + (s.separate ? "combinator" : "separate") +
+                                 ", and this scenario is in mode = " +
+                                 (s.separate ? "separate" : "combinator") + ".");
+    }
+  }
+  const auto profile = [&](const char* key, const char* levels, const char* dwell, double min_level,
+                           double max_level) {
+    Profile p;
+    if (!has(key)) return p;
+    p = Steps(lines[key], key);
+    for (const auto& step : p.steps) {
+      if (step.value < min_level || step.value > max_level) {
+        Fail(lines[key].where, "scenario key '" + std::string(key) + "': value " +
+                                   parse::Format(step.value) + " is outside [" +
+                                   parse::Format(min_level) + ", " + parse::Format(max_level) +
+                                   "].");
+      }
+    }
+    if (p.random) {
+      if (!has(levels) || !has(dwell)) {
+        Fail(lines[key].where, std::string(key) + " = random needs '" + levels + " = lo hi' and '" +
+                                   dwell + " = min max'.");
+      }
+      std::tie(p.level_lo, p.level_hi) = Pair(lines[levels], levels, min_level);
+      if (p.level_hi > max_level) {
+        Fail(lines[levels].where, "scenario key '" + std::string(levels) + "' reaches beyond " +
+                                      parse::Format(max_level) + ".");
+      }
+      std::tie(p.dwell_min, p.dwell_max) = Pair(lines[dwell], dwell, 1e-9);
+    }
+    return p;
+  };
+  if (s.separate) {
+    s.pitch = profile("pitch", "pitch_levels", "dwell", -10.0, 10.0);
+    s.shaft_speed = profile("shaft_speed", "shaft_speed_levels", "dwell", 0.0, 100.0);
+    if (!has("initial_pitch") || !has("initial_shaft_speed")) {
+      Fail(name,
+           "mode = separate needs 'initial_pitch' and 'initial_shaft_speed' (the steady "
+           "state the plant starts in).");
+    }
+    s.initial_pitch = Number(lines["initial_pitch"], "initial_pitch", -10.0, 10.0);
+    s.initial_shaft_speed =
+        Number(lines["initial_shaft_speed"], "initial_shaft_speed", 1e-6, 100.0);
+  } else {
+    s.lever = profile("lever", "lever_levels", "lever_dwell", 0.0, 1.0);
+    if (!has("initial_lever")) {
+      Fail(name,
+           "mode = combinator needs 'initial_lever' (the lever whose steady state the plant "
+           "starts in).");
+    }
+    s.initial_lever = Number(lines["initial_lever"], "initial_lever", 0.0, 1.0);
+  }
+  for (const auto& line : faults) s.faults.push_back(Fault(line));
+  return s;
+}
+
+}  // namespace fdi::ship

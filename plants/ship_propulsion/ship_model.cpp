@@ -1,0 +1,166 @@
+#include "ship_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace fdi::ship {
+
+PropellerTable PropellerTable::Default() {
+  return PropellerTable({{0.0, 0.0000, -0.300, 0.0040, -0.0100},
+                         {0.5, 0.2051, -0.3513, 0.01836, -0.02338},
+                         {0.6, 0.2583, -0.3718, 0.02557, -0.02985},
+                         {0.7, 0.3129, -0.3893, 0.03449, -0.03653},
+                         {0.8, 0.3677, -0.4036, 0.04502, -0.04332},
+                         {0.9, 0.4217, -0.4145, 0.05706, -0.05011},
+                         {1.0, 0.4740, -0.4220, 0.07049, -0.05681},
+                         {1.1, 0.5239, -0.4262, 0.08515, -0.06328},
+                         {1.2, 0.5713, -0.4272, 0.10087, -0.06943},
+                         {1.3, 0.6161, -0.4255, 0.11745, -0.07516},
+                         {1.4, 0.6586, -0.4217, 0.13470, -0.08048}});
+}
+
+PropellerTable::PropellerTable(std::vector<Row> rows) : rows_(std::move(rows)) {
+  if (rows_.size() < 2) throw std::invalid_argument("the propeller table needs at least two rows");
+  if (rows_.front().theta != 0.0) {
+    throw std::invalid_argument(
+        "the propeller table's first row is theta = 0 (negative pitch "
+        "mirrors the positive rows)");
+  }
+  double smallest = HUGE_VAL;
+  for (std::size_t i = 1; i < rows_.size(); ++i) {
+    const double step = rows_[i].theta - rows_[i - 1].theta;
+    if (!(step > 0.0)) {
+      throw std::invalid_argument(
+          "the propeller table's theta must increase from row to row (row " +
+          std::to_string(i + 1) + ")");
+    }
+    smallest = std::min(smallest, step);
+  }
+  // Buckets half the smallest spacing wide: a bucket's start lies in a row's segment, and a theta
+  // in the bucket is at most one segment further.
+  bucket_width_ = 0.5 * smallest;
+  const auto buckets = static_cast<std::size_t>(rows_.back().theta / bucket_width_) + 2;
+  bucket_.resize(buckets);
+  std::size_t row = 0;
+  for (std::size_t k = 0; k < buckets; ++k) {
+    const double theta = static_cast<double>(k) * bucket_width_;
+    while (row + 2 < rows_.size() && theta >= rows_[row + 1].theta) ++row;
+    bucket_[k] = static_cast<int>(row);
+  }
+}
+
+PropellerTable::Coefficients PropellerTable::At(double theta) const {
+  const double x = std::abs(theta);
+  const auto k = std::min(static_cast<std::size_t>(x / bucket_width_), bucket_.size() - 1);
+  auto i = static_cast<std::size_t>(bucket_[k]);
+  if (i + 2 < rows_.size() && x >= rows_[i + 1].theta) ++i;
+  // Beyond the last row the last segment extends linearly.
+  const Row& r0 = rows_[i];
+  const Row& r1 = rows_[i + 1];
+  const double s = (x - r0.theta) / (r1.theta - r0.theta);
+  Coefficients c{r0.a + s * (r1.a - r0.a), r0.b + s * (r1.b - r0.b), r0.c + s * (r1.c - r0.c),
+                 r0.d + s * (r1.d - r0.d)};
+  if (theta < 0.0) {
+    c.a *= -0.6;
+    c.c *= 0.8;
+  }
+  return c;
+}
+
+Model::Model(const Parameters& p, PropellerTable table)
+    : p_(p),
+      table_(std::move(table)),
+      rho_d3_(p.rho * std::pow(p.diameter, 3)),
+      rho_d4_(p.rho * std::pow(p.diameter, 4)),
+      rho_d5_(p.rho * std::pow(p.diameter, 5)) {}
+
+Propeller Model::Forces(double theta, double n, double u) const {
+  // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
+  // advance speed V_a = (1 - w) U: written so n and U may pass through zero.
+  const PropellerTable::Coefficients k = table_.At(theta);
+  const double an = std::abs(n);
+  const double va = (1.0 - p_.wake) * u;
+  return {rho_d4_ * k.a * an * n + rho_d3_ * k.b * an * va,
+          rho_d5_ * k.c * an * n + rho_d4_ * k.d * an * va};
+}
+
+State Model::Derivative(const State& x, const Inputs& in) const {
+  const Propeller f = Forces(x.theta, x.n, x.u);
+  State d;
+  d.theta = in.pitch_rate - in.leak;
+  if ((x.theta >= p_.theta_max && d.theta > 0.0) || (x.theta <= p_.theta_min && d.theta < 0.0)) {
+    d.theta = 0.0;  // the pitch stops at its limits
+  }
+  d.q_e = (-x.q_e + in.gain * p_.k_y * in.y) / p_.tau_c;
+  d.n = (x.q_e - f.torque) / (2.0 * std::numbers::pi * p_.i_m);
+  d.u =
+      ((1.0 - p_.thrust_deduction) * f.thrust - p_.k_r * x.u * std::abs(x.u) + in.t_ext) / p_.mass;
+  return d;
+}
+
+void Model::Step(State& x, const Inputs& in, double h) const {
+  const auto add = [](const State& a, const State& b, double s) {
+    return State{a.theta + s * b.theta, a.n + s * b.n, a.q_e + s * b.q_e, a.u + s * b.u};
+  };
+  const State k1 = Derivative(x, in);
+  const State k2 = Derivative(add(x, k1, 0.5 * h), in);
+  const State k3 = Derivative(add(x, k2, 0.5 * h), in);
+  const State k4 = Derivative(add(x, k3, h), in);
+  const double w = h / 6.0;
+  x.theta += w * (k1.theta + 2.0 * k2.theta + 2.0 * k3.theta + k4.theta);
+  x.n += w * (k1.n + 2.0 * k2.n + 2.0 * k3.n + k4.n);
+  x.q_e += w * (k1.q_e + 2.0 * k2.q_e + 2.0 * k3.q_e + k4.q_e);
+  x.u += w * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u);
+  x.theta = std::clamp(x.theta, p_.theta_min, p_.theta_max);
+}
+
+namespace {
+// The root of a decreasing function on [lo, hi] by bisection, to double precision.
+template <class F>
+double Bisect(F f, double lo, double hi) {
+  for (int i = 0; i < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (f(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+Model::Steady Model::SteadyState(double theta, double n) const {
+  // Thrust balance (1 - t) T(theta, n, U) = k_R U |U|: decreasing in U (b < 0), one root.
+  const auto speed = [&](double shaft) {
+    return Bisect(
+        [&](double u) {
+          return (1.0 - p_.thrust_deduction) * Forces(theta, shaft, u).thrust -
+                 p_.k_r * u * std::abs(u);
+        },
+        -100.0, 100.0);
+  };
+  Steady s;
+  s.x.theta = theta;
+  s.x.n = n;
+  s.x.u = speed(n);
+  s.x.q_e = Forces(theta, n, s.x.u).torque;
+  s.y = s.x.q_e / p_.k_y;
+  if (s.y > 1.0) {
+    // Full fuel: the shaft speed where the propeller torque meets the engine's K_y.
+    s.x.n = Bisect([&](double shaft) { return p_.k_y - Forces(theta, shaft, speed(shaft)).torque; },
+                   0.0, n);
+    s.x.u = speed(s.x.n);
+    s.x.q_e = p_.k_y;
+    s.y = 1.0;
+  }
+  return s;
+}
+
+double CombinatorPitch(const Parameters& p, double lever) {
+  return p.theta_nom * std::min(1.0, lever / 0.8);
+}
+
+double CombinatorShaftSpeed(const Parameters& p, double lever) {
+  return p.n_min + (p.n_nom - p.n_min) * std::max(0.0, (lever - 0.3) / 0.7);
+}
+
+}  // namespace fdi::ship
