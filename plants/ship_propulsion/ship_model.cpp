@@ -41,8 +41,16 @@ PropellerTable::PropellerTable(std::vector<Row> rows) : rows_(std::move(rows)) {
   // Buckets half the smallest spacing wide: a bucket's start lies in a row's segment, and a theta
   // in the bucket is at most one segment further.
   bucket_width_ = 0.5 * smallest;
+  inverse_width_ = 1.0 / bucket_width_;
   const auto buckets = static_cast<std::size_t>(rows_.back().theta / bucket_width_) + 2;
   bucket_.resize(buckets);
+  for (std::size_t i = 0; i + 1 < rows_.size(); ++i) {
+    const Row& r0 = rows_[i];
+    const Row& r1 = rows_[i + 1];
+    const double w = r1.theta - r0.theta;
+    segments_.push_back({r0.theta, r0.a, (r1.a - r0.a) / w, r0.b, (r1.b - r0.b) / w, r0.c,
+                         (r1.c - r0.c) / w, r0.d, (r1.d - r0.d) / w});
+  }
   std::size_t row = 0;
   for (std::size_t k = 0; k < buckets; ++k) {
     const double theta = static_cast<double>(k) * bucket_width_;
@@ -51,70 +59,17 @@ PropellerTable::PropellerTable(std::vector<Row> rows) : rows_(std::move(rows)) {
   }
 }
 
-PropellerTable::Coefficients PropellerTable::At(double theta) const {
-  const double x = std::abs(theta);
-  const auto k = std::min(static_cast<std::size_t>(x / bucket_width_), bucket_.size() - 1);
-  auto i = static_cast<std::size_t>(bucket_[k]);
-  if (i + 2 < rows_.size() && x >= rows_[i + 1].theta) ++i;
-  // Beyond the last row the last segment extends linearly.
-  const Row& r0 = rows_[i];
-  const Row& r1 = rows_[i + 1];
-  const double s = (x - r0.theta) / (r1.theta - r0.theta);
-  Coefficients c{r0.a + s * (r1.a - r0.a), r0.b + s * (r1.b - r0.b), r0.c + s * (r1.c - r0.c),
-                 r0.d + s * (r1.d - r0.d)};
-  if (theta < 0.0) {
-    c.a *= -0.6;
-    c.c *= 0.8;
-  }
-  return c;
-}
-
 Model::Model(const Parameters& p, PropellerTable table)
     : p_(p),
       table_(std::move(table)),
       rho_d3_(p.rho * std::pow(p.diameter, 3)),
       rho_d4_(p.rho * std::pow(p.diameter, 4)),
-      rho_d5_(p.rho * std::pow(p.diameter, 5)) {}
-
-Propeller Model::Forces(double theta, double n, double u) const {
-  // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
-  // advance speed V_a = (1 - w) U: written so n and U may pass through zero.
-  const PropellerTable::Coefficients k = table_.At(theta);
-  const double an = std::abs(n);
-  const double va = (1.0 - p_.wake) * u;
-  return {rho_d4_ * k.a * an * n + rho_d3_ * k.b * an * va,
-          rho_d5_ * k.c * an * n + rho_d4_ * k.d * an * va};
-}
-
-State Model::Derivative(const State& x, const Inputs& in) const {
-  const Propeller f = Forces(x.theta, x.n, x.u);
-  State d;
-  d.theta = in.pitch_rate - in.leak;
-  if ((x.theta >= p_.theta_max && d.theta > 0.0) || (x.theta <= p_.theta_min && d.theta < 0.0)) {
-    d.theta = 0.0;  // the pitch stops at its limits
-  }
-  d.q_e = (-x.q_e + in.gain * p_.k_y * in.y) / p_.tau_c;
-  d.n = (x.q_e - f.torque) / (2.0 * std::numbers::pi * p_.i_m);
-  d.u =
-      ((1.0 - p_.thrust_deduction) * f.thrust - p_.k_r * x.u * std::abs(x.u) + in.t_ext) / p_.mass;
-  return d;
-}
-
-void Model::Step(State& x, const Inputs& in, double h) const {
-  const auto add = [](const State& a, const State& b, double s) {
-    return State{a.theta + s * b.theta, a.n + s * b.n, a.q_e + s * b.q_e, a.u + s * b.u};
-  };
-  const State k1 = Derivative(x, in);
-  const State k2 = Derivative(add(x, k1, 0.5 * h), in);
-  const State k3 = Derivative(add(x, k2, 0.5 * h), in);
-  const State k4 = Derivative(add(x, k3, h), in);
-  const double w = h / 6.0;
-  x.theta += w * (k1.theta + 2.0 * k2.theta + 2.0 * k3.theta + k4.theta);
-  x.n += w * (k1.n + 2.0 * k2.n + 2.0 * k3.n + k4.n);
-  x.q_e += w * (k1.q_e + 2.0 * k2.q_e + 2.0 * k3.q_e + k4.q_e);
-  x.u += w * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u);
-  x.theta = std::clamp(x.theta, p_.theta_min, p_.theta_max);
-}
+      rho_d5_(p.rho * std::pow(p.diameter, 5)),
+      inv_tau_c_(1.0 / p.tau_c),
+      inv_2pi_i_m_(1.0 / (2.0 * std::numbers::pi * p.i_m)),
+      inv_mass_(1.0 / p.mass),
+      thrust_factor_(1.0 - p.thrust_deduction),
+      one_minus_wake_(1.0 - p.wake) {}
 
 namespace {
 // The root of a decreasing function on [lo, hi] by bisection, to double precision.
@@ -153,14 +108,6 @@ Model::Steady Model::SteadyState(double theta, double n) const {
     s.y = 1.0;
   }
   return s;
-}
-
-double CombinatorPitch(const Parameters& p, double lever) {
-  return p.theta_nom * std::min(1.0, lever / 0.8);
-}
-
-double CombinatorShaftSpeed(const Parameters& p, double lever) {
-  return p.n_min + (p.n_nom - p.n_min) * std::max(0.0, (lever - 0.3) / 0.7);
 }
 
 }  // namespace fdi::ship

@@ -5,7 +5,9 @@
 // the pitch controller; sensors and the five faults. Kept apart from the plugin class so tests
 // reach the equations directly.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -33,8 +35,14 @@ class PropellerTable {
   const std::vector<Row>& rows() const { return rows_; }
 
  private:
+  // Each segment from its first row, with the slopes to the next: value = v0 + (theta - t0) dv.
+  struct Segment {
+    double theta, a, da, b, db, c, dc, d, dd;
+  };
   std::vector<Row> rows_;
+  std::vector<Segment> segments_;
   double bucket_width_ = 0.0;
+  double inverse_width_ = 0.0;
   std::vector<int> bucket_;  // bucket k -> the row whose segment holds k * bucket_width_
 };
 
@@ -98,7 +106,8 @@ class Model {
   Propeller Forces(double theta, double n, double u) const;
   /// dx/dt.
   State Derivative(const State& x, const Inputs& in) const;
-  /// One RK4 step of length h, with theta kept in [theta_min, theta_max].
+  /// One RK4 step of length h, with theta kept in [theta_min, theta_max]. The plant's hot path
+  /// (40 steps' worth of right-hand sides per 1-second sample), inline below.
   void Step(State& x, const Inputs& in, double h) const;
 
   /// The noise-free steady state at pitch theta and shaft speed n (no faults, T_ext = 0): the
@@ -113,13 +122,83 @@ class Model {
   const Parameters& parameters() const { return p_; }
 
  private:
+  // dx/dt with the held inputs reduced to what the equations use.
+  State Rates(const State& x, double torque_command, double pitch_rate, double t_ext) const;
+
   Parameters p_;
   PropellerTable table_;
   double rho_d3_, rho_d4_, rho_d5_;
+  double inv_tau_c_, inv_2pi_i_m_, inv_mass_, thrust_factor_, one_minus_wake_;
 };
 
 /// The combinator: set-points of pitch and shaft speed from the lever L in [0, 1].
-double CombinatorPitch(const Parameters& p, double lever);
-double CombinatorShaftSpeed(const Parameters& p, double lever);
+inline double CombinatorPitch(const Parameters& p, double lever) {
+  return p.theta_nom * std::min(1.0, lever / 0.8);
+}
+inline double CombinatorShaftSpeed(const Parameters& p, double lever) {
+  return p.n_min + (p.n_nom - p.n_min) * std::max(0.0, (lever - 0.3) / 0.7);
+}
+
+// The hot path, inline so the RK4 step compiles into one function.
+
+inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
+  const double x = std::abs(theta);
+  const auto k = std::min(static_cast<std::size_t>(x * inverse_width_), bucket_.size() - 1);
+  auto i = static_cast<std::size_t>(bucket_[k]);
+  if (i + 2 < rows_.size() && x >= rows_[i + 1].theta) ++i;
+  // Beyond the last row the last segment extends linearly.
+  const Segment& g = segments_[i];
+  const double dx = x - g.theta;
+  Coefficients c{g.a + dx * g.da, g.b + dx * g.db, g.c + dx * g.dc, g.d + dx * g.dd};
+  if (theta < 0.0) {
+    c.a *= -0.6;
+    c.c *= 0.8;
+  }
+  return c;
+}
+
+inline Propeller Model::Forces(double theta, double n, double u) const {
+  // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
+  // advance speed V_a = (1 - w) U: written so n and U may pass through zero.
+  const PropellerTable::Coefficients k = table_.At(theta);
+  const double an = std::abs(n);
+  const double va = one_minus_wake_ * u;
+  return {rho_d4_ * k.a * an * n + rho_d3_ * k.b * an * va,
+          rho_d5_ * k.c * an * n + rho_d4_ * k.d * an * va};
+}
+
+inline State Model::Rates(const State& x, double torque_command, double pitch_rate,
+                          double t_ext) const {
+  const Propeller f = Forces(x.theta, x.n, x.u);
+  double d_theta = pitch_rate;
+  if ((x.theta >= p_.theta_max && d_theta > 0.0) || (x.theta <= p_.theta_min && d_theta < 0.0)) {
+    d_theta = 0.0;  // the pitch stops at its limits
+  }
+  return State{d_theta, (x.q_e - f.torque) * inv_2pi_i_m_, (torque_command - x.q_e) * inv_tau_c_,
+               (thrust_factor_ * f.thrust - p_.k_r * x.u * std::abs(x.u) + t_ext) * inv_mass_};
+}
+
+inline State Model::Derivative(const State& x, const Inputs& in) const {
+  return Rates(x, in.gain * p_.k_y * in.y, in.pitch_rate - in.leak, in.t_ext);
+}
+
+inline void Model::Step(State& x, const Inputs& in, double h) const {
+  const double torque_command = in.gain * p_.k_y * in.y;
+  const double pitch_rate = in.pitch_rate - in.leak;
+  const auto f = [&](const State& s) { return Rates(s, torque_command, pitch_rate, in.t_ext); };
+  const double half = 0.5 * h;
+  const State k1 = f(x);
+  const State k2 =
+      f({x.theta + half * k1.theta, x.n + half * k1.n, x.q_e + half * k1.q_e, x.u + half * k1.u});
+  const State k3 =
+      f({x.theta + half * k2.theta, x.n + half * k2.n, x.q_e + half * k2.q_e, x.u + half * k2.u});
+  const State k4 = f({x.theta + h * k3.theta, x.n + h * k3.n, x.q_e + h * k3.q_e, x.u + h * k3.u});
+  const double w = h / 6.0;
+  x.theta += w * (k1.theta + 2.0 * (k2.theta + k3.theta) + k4.theta);
+  x.n += w * (k1.n + 2.0 * (k2.n + k3.n) + k4.n);
+  x.q_e += w * (k1.q_e + 2.0 * (k2.q_e + k3.q_e) + k4.q_e);
+  x.u += w * (k1.u + 2.0 * (k2.u + k3.u) + k4.u);
+  x.theta = std::clamp(x.theta, p_.theta_min, p_.theta_max);
+}
 
 }  // namespace fdi::ship

@@ -7,66 +7,19 @@
 // scenario. See README.md here for the equations and every parameter.
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <numbers>
 
 #include "fdi/csv.hpp"
 #include "fdi/io.hpp"
 #include "fdi/plugin.hpp"
+#include "random.hpp"
 #include "scenario.hpp"
 #include "ship_model.hpp"
 
 namespace fdi::plugins {
 
 namespace {
-
-// SplitMix64 (Steele, Lea and Flood 2014): seeds the streams.
-std::uint64_t SplitMix(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-// One noise channel: xoshiro256** (Blackman and Vigna 2018) and Box-Muller normals, so a seed
-// gives the same numbers on every platform.
-class Normal {
- public:
-  void Seed(std::uint64_t seed) {
-    for (auto& word : s_) word = SplitMix(seed);
-    cached_ = false;
-  }
-  double operator()() {
-    if (cached_) {
-      cached_ = false;
-      return second_;
-    }
-    const double u1 = (static_cast<double>(Next() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
-    const double u2 = static_cast<double>(Next() >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double phase = 2.0 * std::numbers::pi * u2;
-    second_ = r * std::sin(phase);
-    cached_ = true;
-    return r * std::cos(phase);
-  }
-
- private:
-  std::uint64_t Next() {
-    const std::uint64_t result = std::rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = std::rotl(s_[3], 45);
-    return result;
-  }
-  std::uint64_t s_[4] = {};
-  bool cached_ = false;
-  double second_ = 0.0;
-};
 
 // A reference held between steps, read at increasing times.
 class Staircase {
@@ -190,7 +143,19 @@ class ShipPropulsion final : public Plant {
         DeclareOutput(std::string(kFaultFlagPrefix) + f.name, ChannelKind::kFaultFlag);
       }
     }
-    fault_active_.assign(fault_names_.size(), 0.0);
+    for (const auto& f : scenario_.faults) {
+      const auto flag = static_cast<std::size_t>(
+          std::find(fault_names_.begin(), fault_names_.end(), f.name) - fault_names_.begin());
+      Kind kind = Kind::kPitchLeak;
+      if (f.name == "shaft_speed_high" || f.name == "shaft_speed_low") {
+        kind = f.kind == "loss" ? Kind::kShaftLoss : Kind::kShaftOffset;
+      } else if (f.name == "engine_gain") {
+        kind = Kind::kEngineGain;
+      } else if (f.name == "pitch_sensor") {
+        kind = Kind::kPitchSensor;
+      }
+      faults_.push_back({kind, flag, f.start, f.start + f.duration, f.size, f.rise});
+    }
     const double theta0 = scenario_.separate ? *scenario_.initial_pitch
                                              : ship::CombinatorPitch(p_, *scenario_.initial_lever);
     if (theta0 < p_.theta_min || theta0 > p_.theta_max) {
@@ -200,6 +165,14 @@ class ShipPropulsion final : public Plant {
   }
 
  private:
+  // A scenario fault as the hot path reads it.
+  enum class Kind { kShaftOffset, kShaftLoss, kEngineGain, kPitchSensor, kPitchLeak };
+  struct Fault {
+    Kind kind;
+    std::size_t flag;  // index of its fault_<name> channel
+    double start, end, size, rise;
+  };
+
   static ship::Parameters ReadParameters(const Params& p) {
     ship::Parameters d;
     d.rho = p.GetDouble("rho");
@@ -235,11 +208,11 @@ class ShipPropulsion final : public Plant {
     // The run's seed mixed with the scenario's: the same pair gives the same bytes, and a bench
     // over run seeds draws new noise and new random profiles from one scenario file.
     std::uint64_t mix = scenario_.seed * 0x9e3779b97f4a7c15ULL ^ seed;
-    const std::uint64_t base = SplitMix(mix);
+    const std::uint64_t base = ship::SplitMix(mix);
     for (std::size_t c = 0; c < std::size(streams_); ++c)
       streams_[c].Seed(base + 1000003 * (c + 1));
     std::uint64_t profile_seed = base ^ 0x5bd1e995ULL;
-    std::mt19937_64 profile_rng(SplitMix(profile_seed));
+    std::mt19937_64 profile_rng(ship::SplitMix(profile_seed));
     const auto& s = scenario_;
     double theta0, n0;
     if (s.separate) {
@@ -268,23 +241,16 @@ class ShipPropulsion final : public Plant {
     // Faults active now.
     double dn = 0.0, dtheta = 0.0, gain = 1.0, leak = 0.0;
     bool loss = false;
-    std::fill(fault_active_.begin(), fault_active_.end(), 0.0);
-    for (const auto& f : scenario_.faults) {
-      if (t < f.start || t >= f.start + f.duration) continue;
-      const auto index = static_cast<std::size_t>(
-          std::find(fault_names_.begin(), fault_names_.end(), f.name) - fault_names_.begin());
-      fault_active_[index] = 1.0;
-      if (f.name == "shaft_speed_high" || f.name == "shaft_speed_low") {
-        if (f.kind == "loss")
-          loss = true;
-        else
-          dn += f.size;
-      } else if (f.name == "engine_gain") {
-        gain *= 1.0 + f.size;
-      } else if (f.name == "pitch_sensor") {
-        dtheta += f.size;
-      } else {  // pitch_leak, ramping up over its rise time
-        leak += f.size * (f.rise > 0.0 ? std::min(1.0, (t - f.start) / f.rise) : 1.0);
+    for (const Fault& f : faults_) {
+      if (t < f.start || t >= f.end) continue;
+      switch (f.kind) {
+        case Kind::kShaftOffset: dn += f.size; break;
+        case Kind::kShaftLoss: loss = true; break;
+        case Kind::kEngineGain: gain *= 1.0 + f.size; break;
+        case Kind::kPitchSensor: dtheta += f.size; break;
+        case Kind::kPitchLeak:  // ramps up over its rise time
+          leak += f.size * (f.rise > 0.0 ? std::min(1.0, (t - f.start) / f.rise) : 1.0);
+          break;
       }
     }
     const double v_theta = noise_ ? p_.sigma_theta * streams_[0]() : 0.0;
@@ -340,7 +306,11 @@ class ShipPropulsion final : public Plant {
     out[i++] = f.thrust;
     out[i++] = x_.u;
     out[i++] = in_.y;
-    for (const double flag : fault_active_) out[i++] = flag;
+    const std::size_t flags = i;
+    for (std::size_t c = 0; c < fault_names_.size(); ++c) out[i++] = 0.0;
+    for (const Fault& fault : faults_) {
+      if (t0 >= fault.start && t0 < fault.end) out[flags + fault.flag] = 1.0;
+    }
 
     const double h = p_.controller_period / substeps_;
     for (int tick = 0; tick < ticks_; ++tick) {
@@ -362,9 +332,9 @@ class ShipPropulsion final : public Plant {
   int ticks_ = 1;
   std::int64_t samples_ = 0;
   std::vector<std::string> fault_names_;
-  std::vector<double> fault_active_;
+  std::vector<Fault> faults_;
   // run state
-  Normal streams_[5];  // theta, n, U, Y, T_ext
+  ship::NormalStream streams_[5];  // theta, n, U, Y, T_ext
   Staircase lever_, pitch_, shaft_;
   ship::State x_;
   ship::Inputs in_;
