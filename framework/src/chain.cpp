@@ -291,7 +291,8 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
     const std::string& name = section.name;
     const auto dot = name.find('.');
     const std::string prefix = name.substr(0, dot);
-    const bool known = name == "plant" || name == "run" || name == "train" ||
+    // [scenario] belongs to plants whose `scenario =` names this very file.
+    const bool known = name == "plant" || name == "run" || name == "train" || name == "scenario" ||
                        (dot != std::string::npos &&
                         (prefix == "model" || prefix == "residual" || prefix == "threshold" ||
                          prefix == "detector" || prefix == "test" || prefix == "data"));
@@ -307,7 +308,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
         }
       }
       throw ConfigError(section.origin + ": unknown section [" + name +
-                        "]. Sections are [plant], [run], [train], and [model.NAME], "
+                        "]. Sections are [plant], [run], [train], [scenario], and [model.NAME], "
                         "[residual.NAME], [threshold.NAME], [detector.NAME], [test.NAME], "
                         "[data.NAME]" +
                         (best <= 2 ? "; did you mean [" + suggestion +
