@@ -20,10 +20,14 @@ const std::vector<std::pair<std::string, double>>& KnownFaults() {
 
 std::vector<Profile::Step> Profile::Draw(std::mt19937_64& rng, double duration) const {
   if (!random) return steps;
+  // mt19937_64's bits are the same everywhere; std::uniform_real_distribution's are not.
+  const auto uniform = [&](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+  };
   std::vector<Step> drawn;
-  std::uniform_real_distribution<double> level(level_lo, level_hi);
-  std::uniform_real_distribution<double> dwell(dwell_min, dwell_max);
-  for (double t = 0.0; t < duration; t += dwell(rng)) drawn.push_back({t, level(rng)});
+  for (double t = 0.0; t < duration; t += uniform(dwell_min, dwell_max)) {
+    drawn.push_back({t, uniform(level_lo, level_hi)});
+  }
   return drawn;
 }
 
@@ -293,6 +297,21 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
            "starts in).");
     }
     s.initial_lever = Number(lines["initial_lever"], "initial_lever", 0.0, 1.0);
+  }
+  // Levels and dwells belong to random staircases: anywhere else they are a mistake.
+  const auto stray = [&](const char* key, bool used, const char* owner) {
+    if (has(key) && !used) {
+      Fail(lines[key].where, "scenario key '" + std::string(key) + "' is read only with " + owner +
+                                 " = random, which this scenario does not set.");
+    }
+  };
+  if (s.separate) {
+    stray("pitch_levels", s.pitch.random, "pitch");
+    stray("shaft_speed_levels", s.shaft_speed.random, "shaft_speed");
+    stray("dwell", s.pitch.random || s.shaft_speed.random, "pitch or shaft_speed");
+  } else {
+    stray("lever_levels", s.lever.random, "lever");
+    stray("lever_dwell", s.lever.random, "lever");
   }
   for (const auto& line : faults) s.faults.push_back(Fault(line));
   return s;
