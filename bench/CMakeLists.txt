@@ -14,3 +14,9 @@ foreach(plugin IN LISTS FDI_BENCH_PLUGINS)
 endforeach()
 target_compile_definitions(fdi_chain_bench PRIVATE
   FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}")
+
+# Samples per second of the ship_propulsion plant (noise on and off, substeps 1 and 2), made
+# through the built-in registry (fdi_ship_propulsion_builtin). See ship_bench.cpp.
+add_executable(ship_bench ship_bench.cpp)
+target_link_libraries(ship_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
+                      fdi_ship_propulsion_builtin)

@@ -24,8 +24,10 @@ std::vector<Profile::Step> Profile::Draw(std::mt19937_64& rng, double duration) 
   const auto uniform = [&](double lo, double hi) {
     return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
   };
+  // The plant starts in the steady state of its initial setting and holds it for a first
+  // dwell; then a new level after each dwell.
   std::vector<Step> drawn;
-  for (double t = 0.0; t < duration; t += uniform(dwell_min, dwell_max)) {
+  for (double t = uniform(dwell_min, dwell_max); t < duration; t += uniform(dwell_min, dwell_max)) {
     drawn.push_back({t, uniform(level_lo, level_hi)});
   }
   return drawn;

@@ -389,7 +389,9 @@ TEST(Scenario, RandomStaircaseDwellsWithinTheirRangeAndCoversTheRun) {
   std::mt19937_64 rng(5);
   const std::vector<Profile::Step> steps = s.lever.Draw(rng, s.duration);
   ASSERT_GT(steps.size(), 200u);
-  EXPECT_EQ(steps.front().t, 0.0);
+  // The initial setting is held for a first dwell, then each level for its own.
+  EXPECT_GE(steps.front().t, 300.0 - 1e-9);
+  EXPECT_LE(steps.front().t, 900.0 + 1e-9);
   for (std::size_t i = 1; i < steps.size(); ++i) {
     const double dwell = steps[i].t - steps[i - 1].t;
     EXPECT_GE(dwell, 300.0 - 1e-9) << "step " << i;

@@ -73,7 +73,7 @@ class ShipPropulsion final : public Plant {
         .Min(1)
         .Max(10000);
     s.Optional("propeller_table", ParamType::kPath, "",
-               "CSV with columns theta,a,b,c,d replacing the default B4-70 fit");
+               "CSV with columns theta,a,b,c,d replacing the default B4-70 fit [W]");
     const ship::Parameters d;
     s.Add("rho", d.rho, "kg/m^3", "Sea water density [S]").Min(1);
     s.Add("diameter", d.diameter, "m", "Propeller diameter D [P]").Min(0.1);
@@ -82,7 +82,7 @@ class ShipPropulsion final : public Plant {
     s.Add("theta_nom", d.theta_nom, "P/D", "Nominal pitch of the combinator [P]");
     s.Add("r_theta", d.r_theta, "(P/D)/s", "Pitch rate limit [P]").Min(1e-9);
     s.Add("k_theta", d.k_theta, "1/s", "Pitch controller gain [P]").Min(1e-9);
-    s.Add("tau_c", d.tau_c, "s", "Diesel engine time constant [S]").Min(1e-6);
+    s.Add("tau_c", d.tau_c, "s", "Diesel engine time constant [P]").Min(1e-6);
     s.Add("k_y", d.k_y, "N m", "Engine torque per unit fuel index K_y [P]").Min(1e-9);
     s.Add("i_m", d.i_m, "kg m^2", "Shaft and engine inertia I_m [P]").Min(1e-9);
     s.Add("wake", d.wake, "1", "Wake fraction w [P]").Min(0).Max(0.99);
@@ -100,7 +100,7 @@ class ShipPropulsion final : public Plant {
     s.Add("sigma_u", d.sigma_u, "m/s", "Ship speed sensor noise [P]").Min(0);
     s.Add("sigma_y", d.sigma_y, "1", "Fuel index measurement noise [P]").Min(0);
     s.Add("t_ext_sigma", d.t_ext_sigma, "N",
-          "External force, Gauss-Markov standard deviation (0: off; 18000 in the kit) [P]")
+          "External force, Gauss-Markov standard deviation (0: off; 18000 suggested) [P]")
         .Min(0);
     s.Add("t_ext_tau", d.t_ext_tau, "s", "External force correlation time [P]").Min(1e-6);
   }

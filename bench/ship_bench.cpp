@@ -1,0 +1,222 @@
+// The per-sample cost of the ship_propulsion plant (plants/ship_propulsion): how many 1 s samples
+// of the closed loop it simulates per second on one core. The goal of the issue is at least two
+// million samples per second.
+//
+// The plant is made through PluginLoader::BuiltIn() (fdi_ship_propulsion_builtin linked in), with
+// default parameters, from a scenario written to a temporary folder: combinator mode, a seeded
+// random lever staircase (levels 0.35 to 1.0, each held 300 to 900 s, as the training scenario of
+// examples/ship), no faults, 1e8 s long. Start is called once per benchmark, outside the timing;
+// each iteration is one Plant::Step (one sample: 10 controller ticks of 0.1 s, `substeps` RK4
+// steps each). BM_Ship/noise has the sensor noise on, BM_Ship/quiet is the same plant with
+// noise = false, so the cost of the noise is the ratio of the two. Both run for substeps = 1 (the
+// default) and 2. Repetitions are interleaved in random order; only the aggregates are shown, and
+// main prints the medians and the ratios at the end.
+//
+//   ship_bench [--benchmark_repetitions=N] [--benchmark_filter=...] [other Google Benchmark flags]
+
+#include <benchmark/benchmark.h>
+
+#include <stdlib.h>  // mkdtemp
+#include <unistd.h>  // isatty
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fdi/config.hpp"
+#include "fdi/loader.hpp"
+#include "fdi/stage.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kRepetitions = 9;
+constexpr std::uint64_t kSeed = 1;
+
+// Fault-free, combinator mode, a lever staircase over the operating range. Long enough that no
+// benchmark reaches its end (it would be restarted, outside the timing).
+constexpr const char* kScenario = R"(# ship_bench: fault-free combinator run, random lever staircase
+duration = 1e8
+sample_period = 1.0
+seed = 21
+mode = combinator
+initial_lever = 0.7
+lever = random
+lever_levels = 0.35 1.0
+lever_dwell = 300 900
+)";
+
+// A temporary folder, removed at the end.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "fdi_ship_bench.XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// A ship_propulsion plant from the built-in registry, as tests/support MakeStage does it.
+fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader, const fs::path& dir,
+                                    bool noise, int substeps) {
+  const std::string text = "[plant]\nplugin = ship_propulsion\nscenario = scenario.ini\nnoise = " +
+                           std::string(noise ? "true" : "false") +
+                           "\nsubsteps = " + std::to_string(substeps) + "\n";
+  const fdi::Config config = fdi::Config::FromText(text, "ship_bench.ini", dir);
+  const auto plugin = loader.Open(config.Value("plant", "plugin"));
+  const fdi::Params params = fdi::Resolve(config, "plant", plugin->schema(), plugin->name());
+  fdi::Instance<fdi::Stage> stage = plugin->Create(params);
+  auto* plant = dynamic_cast<fdi::Plant*>(stage.get());
+  if (plant == nullptr) throw std::runtime_error("ship_propulsion is not a plant");
+  fdi::StageDeleter deleter = stage.get_deleter();
+  stage.release();
+  return fdi::Instance<fdi::Plant>(plant, std::move(deleter));
+}
+
+void BM_Ship(benchmark::State& state, fdi::Plant* plant) {
+  std::vector<double> out(plant->outputs().size());
+  const std::span<double> span(out);
+  plant->Start(kSeed);
+  for (auto _ : state) {
+    if (!plant->Step(span)) {  // the end of the scenario: start over, untimed
+      state.PauseTiming();
+      plant->Start(kSeed);
+      state.ResumeTiming();
+      continue;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+  // Seconds per sample (shown as e.g. 450n), the inverse of items_per_second.
+  state.counters["per_sample"] =
+      benchmark::Counter(static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// The console output as usual (colour on a terminal only), plus the median of each benchmark.
+class MedianReporter : public benchmark::ConsoleReporter {
+ public:
+  MedianReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& reports) override {
+    for (const Run& run : reports) {
+      if (run.run_type != Run::RT_Aggregate || run.error_occurred) continue;
+      if (run.aggregate_name != "median") continue;
+      // Seconds per iteration, that is per sample.
+      medians_[run.run_name.function_name] =
+          run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
+    }
+    ConsoleReporter::ReportRuns(reports);
+  }
+  double Median(const std::string& name) const {
+    const auto it = medians_.find(name);
+    return it == medians_.end() ? std::nan("") : it->second;
+  }
+
+ private:
+  std::map<std::string, double> medians_;
+};
+
+int Main(int argc, char** argv) {
+  // Interleaved repetitions by default; a flag given on the command line wins (it comes later).
+  std::vector<char*> args{argv[0]};
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  std::string repetitions = "--benchmark_repetitions=" + std::to_string(kRepetitions);
+  args.push_back(interleave.data());
+  args.push_back(repetitions.data());
+  for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
+  int args_count = static_cast<int>(args.size());
+  args.push_back(nullptr);
+  benchmark::Initialize(&args_count, args.data());
+  if (benchmark::ReportUnrecognizedArguments(args_count, args.data())) return 1;
+
+  TempDir dir;
+  {
+    std::ofstream out(dir.path() / "scenario.ini", std::ios::binary);
+    out << kScenario;
+    if (!out) throw std::runtime_error("cannot write the scenario");
+  }
+  const fdi::PluginLoader loader = fdi::PluginLoader::BuiltIn();
+  std::cout << "ship_propulsion: " << loader.Open("ship_propulsion")->file().string()
+            << "; scenario: combinator, random lever staircase, no faults, 1 s samples\n";
+
+  const int substeps[] = {1, 2};
+  std::vector<fdi::Instance<fdi::Plant>> plants;
+  std::vector<std::string> names;
+  for (const int s : substeps) {
+    for (const bool noise : {true, false}) {
+      plants.push_back(MakePlant(loader, dir.path(), noise, s));
+      names.push_back(std::string("BM_Ship/") + (noise ? "noise" : "quiet") +
+                      "/substeps:" + std::to_string(s));
+    }
+  }
+  std::cout << "channels per sample: " << plants.front()->outputs().size() << "\n" << std::flush;
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    benchmark::RegisterBenchmark(names[i].c_str(), BM_Ship, plants[i].get())
+        ->Unit(benchmark::kNanosecond)
+        ->UseRealTime()
+        ->ReportAggregatesOnly(true);
+  }
+
+  MedianReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+
+  for (const int s : substeps) {
+    const std::string tail = "/substeps:" + std::to_string(s);
+    const double noisy = reporter.Median("BM_Ship/noise" + tail);
+    const double quiet = reporter.Median("BM_Ship/quiet" + tail);
+    char text[256];
+    if (!std::isnan(noisy)) {
+      std::snprintf(text, sizeof text,
+                    "substeps %d, noise on:  median %.1f ns/sample = %.3f million samples/s\n", s,
+                    noisy * 1e9, 1e-6 / noisy);
+      std::cout << text;
+    }
+    if (!std::isnan(quiet)) {
+      std::snprintf(text, sizeof text,
+                    "substeps %d, noise off: median %.1f ns/sample = %.3f million samples/s\n", s,
+                    quiet * 1e9, 1e-6 / quiet);
+      std::cout << text;
+    }
+    if (!std::isnan(noisy) && !std::isnan(quiet)) {
+      std::snprintf(text, sizeof text, "substeps %d, median ratio noise/quiet = %.3f\n", s,
+                    noisy / quiet);
+      std::cout << text;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ship_bench: " << e.what() << "\n";
+    return 1;
+  }
+}
