@@ -43,7 +43,8 @@ target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gmock GTest::gtest_main fd
 target_include_directories(fdi_cli_test PRIVATE support)
 target_compile_definitions(fdi_cli_test PRIVATE FDI_EXE="$<TARGET_FILE:fdi_cli>"
   FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(fdi_cli_test fdi_cli ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS})
+add_dependencies(fdi_cli_test fdi_cli ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS}
+                 fdi_plugin_ship_propulsion)
 gtest_discover_tests(fdi_cli_test DISCOVERY_TIMEOUT 60)
 
 # Peak memory of a child process, for the long-replay test.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <string>
@@ -132,6 +133,20 @@ TEST(Cli, SimulateWritesThePlantChannels) {
       Fdi("simulate " + (dir / "sim.ini").string() + " -o " + (dir / "out.csv").string());
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(testing::ReadText(dir / "out.csv"), "t,u,fault_x\n0,1,0\n1,2,1\n");
+}
+
+TEST(Cli, SimulatesTheShipTestScenarioOfThePaper) {
+  testing::TempDir dir;
+  const std::string csv = (dir / "run.csv").string();
+  const Result r =
+      Fdi("simulate " + std::string(FDI_SOURCE_DIR) + "/examples/ship/paper_test.ini -o " + csv);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("wrote 6900 samples"));
+  const std::string text = testing::ReadText(csv);
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "t,theta_m,n_m,U_m,Y_m,lever,theta_ref,n_ref,theta,n,Q_eng,Q_prop,T_prop,U,Y,"
+            "fault_shaft_speed_high,fault_engine_gain");
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 6901);
 }
 
 }  // namespace
