@@ -27,7 +27,7 @@ class NormalStream {
   }
 
   double operator()() {
-    const Tables& z = tables();
+    const Tables& z = kTables;
     for (;;) {
       const std::uint64_t bits = Next();
       const double u = static_cast<double>(bits >> 11) * 0x1.0p-52 - 1.0;  // [-1, 1)
@@ -63,10 +63,8 @@ class NormalStream {
       for (int i = 0; i < kBlocks; ++i) ratio[i] = x[i + 1] / x[i];
     }
   };
-  static const Tables& tables() {
-    static const Tables t;
-    return t;
-  }
+  // Built when the library loads, so a draw reads them without a guard.
+  static inline const Tables kTables{};
 
   double Tail(bool negative) {
     double x, y;

@@ -59,17 +59,32 @@ PropellerTable::PropellerTable(std::vector<Row> rows) : rows_(std::move(rows)) {
   }
 }
 
+namespace {
+// The table with the constant factors of the thrust and torque equations folded in:
+// a rho D^4, b rho D^3 (1 - w), c rho D^5, d rho D^4 (1 - w).
+PropellerTable Scaled(const PropellerTable& table, const Parameters& p) {
+  const double d3 = p.rho * std::pow(p.diameter, 3);
+  const double d4 = d3 * p.diameter;
+  const double d5 = d4 * p.diameter;
+  std::vector<PropellerTable::Row> rows = table.rows();
+  for (auto& r : rows) {
+    r.a *= d4;
+    r.b *= d3 * (1.0 - p.wake);
+    r.c *= d5;
+    r.d *= d4 * (1.0 - p.wake);
+  }
+  return PropellerTable(std::move(rows));
+}
+}  // namespace
+
 Model::Model(const Parameters& p, PropellerTable table)
     : p_(p),
       table_(std::move(table)),
-      rho_d3_(p.rho * std::pow(p.diameter, 3)),
-      rho_d4_(p.rho * std::pow(p.diameter, 4)),
-      rho_d5_(p.rho * std::pow(p.diameter, 5)),
+      forces_(Scaled(table_, p)),
       inv_tau_c_(1.0 / p.tau_c),
       inv_2pi_i_m_(1.0 / (2.0 * std::numbers::pi * p.i_m)),
       inv_mass_(1.0 / p.mass),
-      thrust_factor_(1.0 - p.thrust_deduction),
-      one_minus_wake_(1.0 - p.wake) {}
+      thrust_factor_(1.0 - p.thrust_deduction) {}
 
 namespace {
 // The root of a decreasing function on [lo, hi] by bisection, to double precision.

@@ -127,8 +127,8 @@ class Model {
 
   Parameters p_;
   PropellerTable table_;
-  double rho_d3_, rho_d4_, rho_d5_;
-  double inv_tau_c_, inv_2pi_i_m_, inv_mass_, thrust_factor_, one_minus_wake_;
+  PropellerTable forces_;  // rows scaled to give thrust and torque directly
+  double inv_tau_c_, inv_2pi_i_m_, inv_mass_, thrust_factor_;
 };
 
 /// The combinator: set-points of pitch and shaft speed from the lever L in [0, 1].
@@ -159,12 +159,12 @@ inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
 
 inline Propeller Model::Forces(double theta, double n, double u) const {
   // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
-  // advance speed V_a = (1 - w) U: written so n and U may pass through zero.
-  const PropellerTable::Coefficients k = table_.At(theta);
+  // advance speed V_a = (1 - w) U: written so n and U may pass through zero. The constant factors
+  // are folded into `forces_`, a copy of the table (the negative-pitch rules are linear, so they
+  // hold for the scaled rows too).
+  const PropellerTable::Coefficients k = forces_.At(theta);
   const double an = std::abs(n);
-  const double va = one_minus_wake_ * u;
-  return {rho_d4_ * k.a * an * n + rho_d3_ * k.b * an * va,
-          rho_d5_ * k.c * an * n + rho_d4_ * k.d * an * va};
+  return {an * (k.a * n + k.b * u), an * (k.c * n + k.d * u)};
 }
 
 inline State Model::Rates(const State& x, double torque_command, double pitch_rate,

@@ -123,6 +123,10 @@ class ShipPropulsion final : public Plant {
                         parse::Format(p_.controller_period) + " s.");
     }
     samples_ = std::llround(scenario_.duration / scenario_.sample_period);
+    n_ref_step_ = p_.n_ref_rate * p_.controller_period;
+    integral_gain_ = p_.k_p * p_.controller_period / p_.t_i;
+    t_ext_phi_ = std::exp(-p_.controller_period / p_.t_ext_tau);  // exact Gauss-Markov update
+    t_ext_scale_ = p_.t_ext_sigma * std::sqrt(1.0 - t_ext_phi_ * t_ext_phi_);
     if (p_.theta_min >= p_.theta_max) {
       throw ConfigError("[" + section() + "]: theta_min must be below theta_max.");
     }
@@ -267,22 +271,18 @@ class ShipPropulsion final : public Plant {
       theta_ref_ = ship::CombinatorPitch(p_, lever_now_);
       n_set = ship::CombinatorShaftSpeed(p_, lever_now_);
     }
-    const double max_step = p_.n_ref_rate * p_.controller_period;
-    n_ref_ += std::clamp(n_set - n_ref_, -max_step, max_step);
+    n_ref_ += std::clamp(n_set - n_ref_, -n_ref_step_, n_ref_step_);
 
     // PI governor with anti-windup: integrate only while the fuel index is not saturated.
     const double e = n_ref_ - n_m_;
     const double unclamped = p_.k_p * e + integral_;
     in_.y = std::clamp(unclamped, 0.0, 1.0);
-    if (unclamped == in_.y) integral_ += p_.k_p * p_.controller_period / p_.t_i * e;
+    if (unclamped == in_.y) integral_ += integral_gain_ * e;
 
     in_.pitch_rate = std::clamp(p_.k_theta * (theta_ref_ - theta_m_), -p_.r_theta, p_.r_theta);
     in_.leak = leak;
     in_.gain = gain;
-    if (p_.t_ext_sigma > 0.0) {
-      const double phi = std::exp(-p_.controller_period / p_.t_ext_tau);
-      t_ext_ = phi * t_ext_ + p_.t_ext_sigma * std::sqrt(1.0 - phi * phi) * streams_[4]();
-    }
+    if (p_.t_ext_sigma > 0.0) t_ext_ = t_ext_phi_ * t_ext_ + t_ext_scale_ * streams_[4]();
     in_.t_ext = t_ext_;
   }
 
@@ -331,6 +331,7 @@ class ShipPropulsion final : public Plant {
   ship::Scenario scenario_;
   int ticks_ = 1;
   std::int64_t samples_ = 0;
+  double n_ref_step_ = 0.0, integral_gain_ = 0.0, t_ext_phi_ = 0.0, t_ext_scale_ = 0.0;
   std::vector<std::string> fault_names_;
   std::vector<Fault> faults_;
   // run state
