@@ -20,3 +20,7 @@ target_compile_definitions(fdi_chain_bench PRIVATE
 add_executable(ship_bench ship_bench.cpp)
 target_link_libraries(ship_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
                       fdi_ship_propulsion_builtin)
+
+foreach(bench fdi_chain_bench ship_bench)
+  target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+endforeach()

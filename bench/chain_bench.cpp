@@ -12,6 +12,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "temp_dir.hpp"
+
 #include <stdlib.h>  // mkdtemp
 #include <unistd.h>  // isatty
 
@@ -149,25 +151,7 @@ grace = 60
 constexpr const char* kPlugins[] = {"csv_replay", "linear", "difference", "fixed_threshold",
                                     "two_sided_cusum"};
 
-// A temporary folder, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "fdi_chain_bench.XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using fdi::testing::TempDir;
 
 void BM_Chain(benchmark::State& state, fdi::Chain* chain, std::int64_t samples) {
   const std::uint64_t seed = chain->default_seed();

@@ -16,6 +16,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "temp_dir.hpp"
+
 #include <stdlib.h>  // mkdtemp
 #include <unistd.h>  // isatty
 
@@ -58,25 +60,7 @@ lever_levels = 0.35 1.0
 lever_dwell = 300 900
 )";
 
-// A temporary folder, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "fdi_ship_bench.XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using fdi::testing::TempDir;
 
 // A ship_propulsion plant from the built-in registry, as tests/support MakeStage does it.
 fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader, const fs::path& dir,
