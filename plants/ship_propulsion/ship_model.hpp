@@ -122,8 +122,12 @@ class Model {
   const Parameters& parameters() const { return p_; }
 
  private:
-  // dx/dt with the held inputs reduced to what the equations use.
-  State Rates(const State& x, double torque_command, double pitch_rate, double t_ext) const;
+  // dx/dt with the propeller coefficients at x.theta and the held inputs reduced to what the
+  // equations use (d_theta already stopped at the pitch limits).
+  State Rates(const State& x, const PropellerTable::Coefficients& k, double torque_command,
+              double d_theta, double t_ext) const;
+  double PitchRate(double theta, double rate) const;
+  static Propeller Forces(const PropellerTable::Coefficients& k, double n, double u);
 
   Parameters p_;
   PropellerTable table_;
@@ -157,42 +161,63 @@ inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
   return c;
 }
 
-inline Propeller Model::Forces(double theta, double n, double u) const {
+inline Propeller Model::Forces(const PropellerTable::Coefficients& k, double n, double u) {
   // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
   // advance speed V_a = (1 - w) U: written so n and U may pass through zero. The constant factors
   // are folded into `forces_`, a copy of the table (the negative-pitch rules are linear, so they
   // hold for the scaled rows too).
-  const PropellerTable::Coefficients k = forces_.At(theta);
   const double an = std::abs(n);
   return {an * (k.a * n + k.b * u), an * (k.c * n + k.d * u)};
 }
 
-inline State Model::Rates(const State& x, double torque_command, double pitch_rate,
-                          double t_ext) const {
-  const Propeller f = Forces(x.theta, x.n, x.u);
-  double d_theta = pitch_rate;
-  if ((x.theta >= p_.theta_max && d_theta > 0.0) || (x.theta <= p_.theta_min && d_theta < 0.0)) {
-    d_theta = 0.0;  // the pitch stops at its limits
-  }
+inline Propeller Model::Forces(double theta, double n, double u) const {
+  return Forces(forces_.At(theta), n, u);
+}
+
+inline double Model::PitchRate(double theta, double rate) const {
+  // The pitch stops at its limits.
+  return (theta >= p_.theta_max && rate > 0.0) || (theta <= p_.theta_min && rate < 0.0) ? 0.0
+                                                                                        : rate;
+}
+
+inline State Model::Rates(const State& x, const PropellerTable::Coefficients& k,
+                          double torque_command, double d_theta, double t_ext) const {
+  const Propeller f = Forces(k, x.n, x.u);
   return State{d_theta, (x.q_e - f.torque) * inv_2pi_i_m_, (torque_command - x.q_e) * inv_tau_c_,
                (thrust_factor_ * f.thrust - p_.k_r * x.u * std::abs(x.u) + t_ext) * inv_mass_};
 }
 
 inline State Model::Derivative(const State& x, const Inputs& in) const {
-  return Rates(x, in.gain * p_.k_y * in.y, in.pitch_rate - in.leak, in.t_ext);
+  return Rates(x, forces_.At(x.theta), in.gain * p_.k_y * in.y,
+               PitchRate(x.theta, in.pitch_rate - in.leak), in.t_ext);
 }
 
 inline void Model::Step(State& x, const Inputs& in, double h) const {
   const double torque_command = in.gain * p_.k_y * in.y;
-  const double pitch_rate = in.pitch_rate - in.leak;
-  const auto f = [&](const State& s) { return Rates(s, torque_command, pitch_rate, in.t_ext); };
+  const double rate = in.pitch_rate - in.leak;
   const double half = 0.5 * h;
-  const State k1 = f(x);
-  const State k2 =
-      f({x.theta + half * k1.theta, x.n + half * k1.n, x.q_e + half * k1.q_e, x.u + half * k1.u});
-  const State k3 =
-      f({x.theta + half * k2.theta, x.n + half * k2.n, x.q_e + half * k2.q_e, x.u + half * k2.u});
-  const State k4 = f({x.theta + h * k3.theta, x.n + h * k3.n, x.q_e + h * k3.q_e, x.u + h * k3.u});
+  // The pitch rate is held over the step, so the four stages' pitches are known before the
+  // other states: the propeller look-ups leave the chain of dependent stages (and the two middle
+  // stages usually share one).
+  const double theta1 = x.theta;
+  const double r1 = PitchRate(theta1, rate);
+  const double theta2 = theta1 + half * r1;
+  const double r2 = PitchRate(theta2, rate);
+  const double theta3 = theta1 + half * r2;
+  const double r3 = PitchRate(theta3, rate);
+  const double theta4 = theta1 + h * r3;
+  const double r4 = PitchRate(theta4, rate);
+  const PropellerTable::Coefficients c1 = forces_.At(theta1);
+  const PropellerTable::Coefficients c2 = forces_.At(theta2);
+  const PropellerTable::Coefficients c3 = theta3 == theta2 ? c2 : forces_.At(theta3);
+  const PropellerTable::Coefficients c4 = forces_.At(theta4);
+  const State k1 = Rates(x, c1, torque_command, r1, in.t_ext);
+  const State k2 = Rates({theta2, x.n + half * k1.n, x.q_e + half * k1.q_e, x.u + half * k1.u}, c2,
+                         torque_command, r2, in.t_ext);
+  const State k3 = Rates({theta3, x.n + half * k2.n, x.q_e + half * k2.q_e, x.u + half * k2.u}, c3,
+                         torque_command, r3, in.t_ext);
+  const State k4 = Rates({theta4, x.n + h * k3.n, x.q_e + h * k3.q_e, x.u + h * k3.u}, c4,
+                         torque_command, r4, in.t_ext);
   const double w = h / 6.0;
   x.theta += w * (k1.theta + 2.0 * (k2.theta + k3.theta) + k4.theta);
   x.n += w * (k1.n + 2.0 * (k2.n + k3.n) + k4.n);
