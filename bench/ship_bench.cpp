@@ -16,6 +16,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_support.hpp"
 #include "temp_dir.hpp"
 
 #include <stdlib.h>  // mkdtemp
@@ -124,17 +125,7 @@ class MedianReporter : public benchmark::ConsoleReporter {
 };
 
 int Main(int argc, char** argv) {
-  // Interleaved repetitions by default; a flag given on the command line wins (it comes later).
-  std::vector<char*> args{argv[0]};
-  std::string interleave = "--benchmark_enable_random_interleaving=true";
-  std::string repetitions = "--benchmark_repetitions=" + std::to_string(kRepetitions);
-  args.push_back(interleave.data());
-  args.push_back(repetitions.data());
-  for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
-  int args_count = static_cast<int>(args.size());
-  args.push_back(nullptr);
-  benchmark::Initialize(&args_count, args.data());
-  if (benchmark::ReportUnrecognizedArguments(args_count, args.data())) return 1;
+  if (!fdi::bench::InitializeInterleaved(argc, argv, kRepetitions)) return 1;
 
   TempDir dir;
   {
