@@ -27,18 +27,14 @@ class NormalStream {
   }
 
   double operator()() {
-    const Tables& z = kTables;
-    for (;;) {
-      const std::uint64_t bits = Next();
-      const double u = static_cast<double>(bits >> 11) * 0x1.0p-52 - 1.0;  // [-1, 1)
-      const unsigned i = static_cast<unsigned>(bits & 0x7F);
-      if (std::abs(u) < z.ratio[i]) return u * z.x[i];  // inside a rectangle
-      if (i == 0) return Tail(u < 0.0);
-      const double x = u * z.x[i];
-      const double f0 = std::exp(-0.5 * (z.x[i] * z.x[i] - x * x));
-      const double f1 = std::exp(-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x));
-      if (f1 + Uniform() * (f0 - f1) < 1.0) return x;  // under the density in the wedge
+    // The common case inline, the rest out of line.
+    const std::uint64_t bits = Next();
+    const double u = static_cast<double>(bits >> 11) * 0x1.0p-52 - 1.0;  // [-1, 1)
+    const unsigned i = static_cast<unsigned>(bits & 0x7F);
+    if (std::abs(u) < kTables.ratio[i]) [[likely]] {
+      return u * kTables.x[i];  // inside a rectangle
     }
+    return Edge(u, i);
   }
 
   /// Uniform in [0, 1).
@@ -65,6 +61,22 @@ class NormalStream {
   };
   // Built when the library loads, so a draw reads them without a guard.
   static inline const Tables kTables{};
+
+  // A draw (u, i) outside block i's rectangle: the tail, the wedge, or a new draw.
+  [[gnu::noinline]] double Edge(double u, unsigned i) {
+    const Tables& z = kTables;
+    for (;;) {
+      if (i == 0) return Tail(u < 0.0);
+      const double x = u * z.x[i];
+      const double f0 = std::exp(-0.5 * (z.x[i] * z.x[i] - x * x));
+      const double f1 = std::exp(-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x));
+      if (f1 + Uniform() * (f0 - f1) < 1.0) return x;  // under the density in the wedge
+      const std::uint64_t bits = Next();
+      u = static_cast<double>(bits >> 11) * 0x1.0p-52 - 1.0;
+      i = static_cast<unsigned>(bits & 0x7F);
+      if (std::abs(u) < z.ratio[i]) return u * z.x[i];
+    }
+  }
 
   double Tail(bool negative) {
     double x, y;

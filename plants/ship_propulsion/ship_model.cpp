@@ -38,53 +38,68 @@ PropellerTable::PropellerTable(std::vector<Row> rows) : rows_(std::move(rows)) {
     }
     smallest = std::min(smallest, step);
   }
-  // Buckets half the smallest spacing wide: a bucket's start lies in a row's segment, and a theta
-  // in the bucket is at most one segment further.
-  bucket_width_ = 0.5 * smallest;
-  inverse_width_ = 1.0 / bucket_width_;
-  const auto buckets = static_cast<std::size_t>(rows_.back().theta / bucket_width_) + 2;
+  // Buckets half the smallest spacing wide: a bucket's start lies in a segment, and a theta in
+  // the bucket is at most one segment further.
+  const double width = 0.5 * smallest;
+  inverse_width_ = 1.0 / width;
+  const auto buckets = static_cast<std::size_t>(rows_.back().theta / width) + 2;
+  last_bucket_ = static_cast<double>(buckets - 1);
   bucket_.resize(buckets);
   for (std::size_t i = 0; i + 1 < rows_.size(); ++i) {
     const Row& r0 = rows_[i];
     const Row& r1 = rows_[i + 1];
     const double w = r1.theta - r0.theta;
+    const double end = i + 2 < rows_.size() ? r1.theta : HUGE_VAL;
     segments_.push_back({r0.theta, r0.a, (r1.a - r0.a) / w, r0.b, (r1.b - r0.b) / w, r0.c,
-                         (r1.c - r0.c) / w, r0.d, (r1.d - r0.d) / w});
+                         (r1.c - r0.c) / w, r0.d, (r1.d - r0.d) / w, end});
   }
-  std::size_t row = 0;
+  std::size_t segment = 0;
   for (std::size_t k = 0; k < buckets; ++k) {
-    const double theta = static_cast<double>(k) * bucket_width_;
-    while (row + 2 < rows_.size() && theta >= rows_[row + 1].theta) ++row;
-    bucket_[k] = static_cast<int>(row);
+    const double theta = static_cast<double>(k) * width;
+    while (theta >= segments_[segment].end) ++segment;
+    bucket_[k] = static_cast<int>(segment);
   }
 }
 
 namespace {
-// The table with the constant factors of the thrust and torque equations folded in:
-// a rho D^4, b rho D^3 (1 - w), c rho D^5, d rho D^4 (1 - w).
-PropellerTable Scaled(const PropellerTable& table, const Parameters& p) {
-  const double d3 = p.rho * std::pow(p.diameter, 3);
-  const double d4 = d3 * p.diameter;
-  const double d5 = d4 * p.diameter;
+// The table with constant factors folded into each column: value = row * factor.
+PropellerTable Scaled(const PropellerTable& table, double a, double b, double c, double d) {
   std::vector<PropellerTable::Row> rows = table.rows();
   for (auto& r : rows) {
-    r.a *= d4;
-    r.b *= d3 * (1.0 - p.wake);
-    r.c *= d5;
-    r.d *= d4 * (1.0 - p.wake);
+    r.a *= a;
+    r.b *= b;
+    r.c *= c;
+    r.d *= d;
   }
   return PropellerTable(std::move(rows));
 }
 }  // namespace
 
-Model::Model(const Parameters& p, PropellerTable table)
+// The thrust and torque factors a rho D^4, b rho D^3 (1 - w), c rho D^5, d rho D^4 (1 - w) go
+// into `forces_`; into `rates_` the same times h / 2 and divided by m / (1 - t) (thrust) or
+// 2 pi I_m (torque). The negative-pitch rules are linear, so they hold for the scaled rows too.
+Model::Model(const Parameters& p, PropellerTable table, int substeps)
     : p_(p),
+      h_(p.controller_period / substeps),
+      half_(0.5 * h_),
+      sixth_(h_ / 6.0),
       table_(std::move(table)),
-      forces_(Scaled(table_, p)),
-      inv_tau_c_(1.0 / p.tau_c),
-      inv_2pi_i_m_(1.0 / (2.0 * std::numbers::pi * p.i_m)),
-      inv_mass_(1.0 / p.mass),
-      thrust_factor_(1.0 - p.thrust_deduction) {}
+      forces_(table_),
+      rates_(table_),
+      half_q_n_(half_ / (2.0 * std::numbers::pi * p.i_m)),
+      half_q_e_(half_ / p.tau_c),
+      half_k_r_(half_ * p.k_r / p.mass),
+      half_per_mass_(half_ / p.mass) {
+  if (substeps < 1) throw std::invalid_argument("substeps must be at least 1");
+  const double d3 = p.rho * std::pow(p.diameter, 3);
+  const double d4 = d3 * p.diameter;
+  const double d5 = d4 * p.diameter;
+  const double thrust = d4, thrust_u = d3 * (1.0 - p.wake);
+  const double torque = d5, torque_u = d4 * (1.0 - p.wake);
+  forces_ = Scaled(table_, thrust, thrust_u, torque, torque_u);
+  const double f = (1.0 - p.thrust_deduction) * half_per_mass_;
+  rates_ = Scaled(table_, thrust * f, thrust_u * f, torque * half_q_n_, torque_u * half_q_n_);
+}
 
 namespace {
 // The root of a decreasing function on [lo, hi] by bisection, to double precision.

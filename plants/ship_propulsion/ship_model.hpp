@@ -32,18 +32,21 @@ class PropellerTable {
     double a, b, c, d;
   };
   Coefficients At(double theta) const;
+
   const std::vector<Row>& rows() const { return rows_; }
 
  private:
-  // Each segment from its first row, with the slopes to the next: value = v0 + (theta - t0) dv.
+  // Each segment from its first row, with the slopes to the next: value = v0 + (theta - t0) dv;
+  // `end` is the next segment's theta, infinite for the last (which extends linearly).
   struct Segment {
-    double theta, a, da, b, db, c, dc, d, dd;
+    double theta, a, da, b, db, c, dc, d, dd, end;
   };
+
   std::vector<Row> rows_;
   std::vector<Segment> segments_;
-  double bucket_width_ = 0.0;
-  double inverse_width_ = 0.0;
-  std::vector<int> bucket_;  // bucket k -> the row whose segment holds k * bucket_width_
+  double inverse_width_ = 0.0;  // of a bucket
+  double last_bucket_ = 0.0;
+  std::vector<int> bucket_;  // bucket k -> the segment that holds the bucket's start
 };
 
 /// Every constant of SHIP_BENCHMARK.md, with its default there.
@@ -101,14 +104,16 @@ struct Propeller {
 
 class Model {
  public:
-  Model(const Parameters& p, PropellerTable table);
+  /// Integrates with `substeps` RK4 steps per controller period.
+  Model(const Parameters& p, PropellerTable table, int substeps = 1);
 
   Propeller Forces(double theta, double n, double u) const;
   /// dx/dt.
   State Derivative(const State& x, const Inputs& in) const;
-  /// One RK4 step of length h, with theta kept in [theta_min, theta_max]. The plant's hot path
-  /// (40 steps' worth of right-hand sides per 1-second sample), inline below.
-  void Step(State& x, const Inputs& in, double h) const;
+  /// One RK4 step of length step(), with theta kept in [theta_min, theta_max]. The plant's hot
+  /// path (ten steps per 1-second sample), inline below.
+  void Step(State& x, const Inputs& in) const;
+  double step() const { return h_; }
 
   /// The noise-free steady state at pitch theta and shaft speed n (no faults, T_ext = 0): the
   /// speed where thrust meets resistance, then the fuel index that holds n. When that index
@@ -122,17 +127,23 @@ class Model {
   const Parameters& parameters() const { return p_; }
 
  private:
-  // dx/dt with the propeller coefficients at x.theta and the held inputs reduced to what the
-  // equations use (d_theta already stopped at the pitch limits).
-  State Rates(const State& x, const PropellerTable::Coefficients& k, double torque_command,
-              double d_theta, double t_ext) const;
+  // Half a step's change of n, Q_e and U at (n, q_e, u): k holds the coefficients of `rates_` at
+  // the stage's pitch, torque_command is K_y (1 + Delta K_y) Y, half_t_ext half a step's change
+  // of U from T_ext.
+  struct Change {
+    double n, q_e, u;
+  };
+  Change HalfStep(double n, double q_e, double u, const PropellerTable::Coefficients& k,
+                  double torque_command, double half_t_ext) const;
   double PitchRate(double theta, double rate) const;
-  static Propeller Forces(const PropellerTable::Coefficients& k, double n, double u);
 
   Parameters p_;
+  double h_, half_, sixth_;  // the step, half and a sixth of it
   PropellerTable table_;
   PropellerTable forces_;  // rows scaled to give thrust and torque directly
-  double inv_tau_c_, inv_2pi_i_m_, inv_mass_, thrust_factor_;
+  PropellerTable rates_;   // rows scaled to give half a step's change of n and U directly
+  // Half a step times 1 / (2 pi I_m), 1 / tau_c, k_R / m, 1 / m.
+  double half_q_n_, half_q_e_, half_k_r_, half_per_mass_;
 };
 
 /// The combinator: set-points of pitch and shaft speed from the lever L in [0, 1].
@@ -146,14 +157,14 @@ inline double CombinatorShaftSpeed(const Parameters& p, double lever) {
 // The hot path, inline so the RK4 step compiles into one function.
 
 inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
+  // No branch on where theta falls: the bucket (clamped in floating point, so that any theta,
+  // NaN included, maps to one), then at most one segment further.
   const double x = std::abs(theta);
-  const auto k = std::min(static_cast<std::size_t>(x * inverse_width_), bucket_.size() - 1);
-  auto i = static_cast<std::size_t>(bucket_[k]);
-  if (i + 2 < rows_.size() && x >= rows_[i + 1].theta) ++i;
-  // Beyond the last row the last segment extends linearly.
-  const Segment& g = segments_[i];
-  const double dx = x - g.theta;
-  Coefficients c{g.a + dx * g.da, g.b + dx * g.db, g.c + dx * g.dc, g.d + dx * g.dd};
+  const auto k = static_cast<int>(std::min(last_bucket_, x * inverse_width_));
+  const Segment* g = &segments_[static_cast<std::size_t>(bucket_[static_cast<std::size_t>(k)])];
+  g += x >= g->end;
+  const double dx = x - g->theta;
+  Coefficients c{g->a + dx * g->da, g->b + dx * g->db, g->c + dx * g->dc, g->d + dx * g->dd};
   if (theta < 0.0) {
     c.a *= -0.6;
     c.c *= 0.8;
@@ -161,17 +172,14 @@ inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
   return c;
 }
 
-inline Propeller Model::Forces(const PropellerTable::Coefficients& k, double n, double u) {
+inline Propeller Model::Forces(double theta, double n, double u) const {
   // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
   // advance speed V_a = (1 - w) U: written so n and U may pass through zero. The constant factors
   // are folded into `forces_`, a copy of the table (the negative-pitch rules are linear, so they
   // hold for the scaled rows too).
+  const PropellerTable::Coefficients k = forces_.At(theta);
   const double an = std::abs(n);
   return {an * (k.a * n + k.b * u), an * (k.c * n + k.d * u)};
-}
-
-inline Propeller Model::Forces(double theta, double n, double u) const {
-  return Forces(forces_.At(theta), n, u);
 }
 
 inline double Model::PitchRate(double theta, double rate) const {
@@ -180,25 +188,31 @@ inline double Model::PitchRate(double theta, double rate) const {
                                                                                         : rate;
 }
 
-inline State Model::Rates(const State& x, const PropellerTable::Coefficients& k,
-                          double torque_command, double d_theta, double t_ext) const {
-  const Propeller f = Forces(k, x.n, x.u);
-  return State{d_theta, (x.q_e - f.torque) * inv_2pi_i_m_, (torque_command - x.q_e) * inv_tau_c_,
-               (thrust_factor_ * f.thrust - p_.k_r * x.u * std::abs(x.u) + t_ext) * inv_mass_};
+inline Model::Change Model::HalfStep(double n, double q_e, double u,
+                                     const PropellerTable::Coefficients& k, double torque_command,
+                                     double half_t_ext) const {
+  // 2 pi I_m dn/dt = Q_e - Q, tau_c dQ_e/dt = command - Q_e, m dU/dt = (1 - t) T - k_R U |U| +
+  // T_ext, with the factors of T and Q, and half the step, in `rates_`. Grouped so that the chain
+  // from one stage's n and U to the next is short: |n| and the products start at once.
+  const double an = std::abs(n);
+  return {q_e * half_q_n_ - an * (k.c * n + k.d * u), (torque_command - q_e) * half_q_e_,
+          an * (k.a * n + k.b * u) + (half_t_ext - half_k_r_ * u * std::abs(u))};
 }
 
 inline State Model::Derivative(const State& x, const Inputs& in) const {
-  return Rates(x, forces_.At(x.theta), in.gain * p_.k_y * in.y,
-               PitchRate(x.theta, in.pitch_rate - in.leak), in.t_ext);
+  const Change c = HalfStep(x.n, x.q_e, x.u, rates_.At(x.theta), in.gain * p_.k_y * in.y,
+                            half_per_mass_ * in.t_ext);
+  return {PitchRate(x.theta, in.pitch_rate - in.leak), c.n / half_, c.q_e / half_, c.u / half_};
 }
 
-inline void Model::Step(State& x, const Inputs& in, double h) const {
+inline void Model::Step(State& x, const Inputs& in) const {
   const double torque_command = in.gain * p_.k_y * in.y;
+  const double t_ext = half_per_mass_ * in.t_ext;
   const double rate = in.pitch_rate - in.leak;
-  const double half = 0.5 * h;
-  // The pitch rate is held over the step, so the four stages' pitches are known before the
-  // other states: the propeller look-ups leave the chain of dependent stages (and the two middle
-  // stages usually share one).
+  const double h = h_, half = half_;
+  // The pitch rate is held over the step, so the four stages' pitches are known before the other
+  // states, and the propeller look-ups leave the chain of dependent stages (the two middle stages
+  // share one unless the pitch stops at a limit).
   const double theta1 = x.theta;
   const double r1 = PitchRate(theta1, rate);
   const double theta2 = theta1 + half * r1;
@@ -207,22 +221,23 @@ inline void Model::Step(State& x, const Inputs& in, double h) const {
   const double r3 = PitchRate(theta3, rate);
   const double theta4 = theta1 + h * r3;
   const double r4 = PitchRate(theta4, rate);
-  const PropellerTable::Coefficients c1 = forces_.At(theta1);
-  const PropellerTable::Coefficients c2 = forces_.At(theta2);
-  const PropellerTable::Coefficients c3 = theta3 == theta2 ? c2 : forces_.At(theta3);
-  const PropellerTable::Coefficients c4 = forces_.At(theta4);
-  const State k1 = Rates(x, c1, torque_command, r1, in.t_ext);
-  const State k2 = Rates({theta2, x.n + half * k1.n, x.q_e + half * k1.q_e, x.u + half * k1.u}, c2,
-                         torque_command, r2, in.t_ext);
-  const State k3 = Rates({theta3, x.n + half * k2.n, x.q_e + half * k2.q_e, x.u + half * k2.u}, c3,
-                         torque_command, r3, in.t_ext);
-  const State k4 = Rates({theta4, x.n + h * k3.n, x.q_e + h * k3.q_e, x.u + h * k3.u}, c4,
-                         torque_command, r4, in.t_ext);
-  const double w = h / 6.0;
-  x.theta += w * (k1.theta + 2.0 * (k2.theta + k3.theta) + k4.theta);
-  x.n += w * (k1.n + 2.0 * (k2.n + k3.n) + k4.n);
-  x.q_e += w * (k1.q_e + 2.0 * (k2.q_e + k3.q_e) + k4.q_e);
-  x.u += w * (k1.u + 2.0 * (k2.u + k3.u) + k4.u);
+  const PropellerTable::Coefficients c1 = rates_.At(theta1);
+  const PropellerTable::Coefficients c2 = rates_.At(theta2);
+  const PropellerTable::Coefficients c3 = theta3 == theta2 ? c2 : rates_.At(theta3);
+  const PropellerTable::Coefficients c4 = rates_.At(theta4);
+  // RK4 in half-step changes d = h k / 2: the stages start from x + d1, x + d2 and x + 2 d3, and
+  // x moves by (d1 + 2 d2 + 2 d3 + d4) / 3.
+  const Change d1 = HalfStep(x.n, x.q_e, x.u, c1, torque_command, t_ext);
+  const Change d2 = HalfStep(x.n + d1.n, x.q_e + d1.q_e, x.u + d1.u, c2, torque_command, t_ext);
+  const Change d3 = HalfStep(x.n + d2.n, x.q_e + d2.q_e, x.u + d2.u, c3, torque_command, t_ext);
+  const Change d4 =
+      HalfStep(x.n + 2.0 * d3.n, x.q_e + 2.0 * d3.q_e, x.u + 2.0 * d3.u, c4, torque_command, t_ext);
+  constexpr double third = 1.0 / 3.0;
+  // The sums without d4 first: they are ready while the last stage runs.
+  x.n += third * (d1.n + 2.0 * (d2.n + d3.n)) + third * d4.n;
+  x.q_e += third * (d1.q_e + 2.0 * (d2.q_e + d3.q_e)) + third * d4.q_e;
+  x.u += third * (d1.u + 2.0 * (d2.u + d3.u)) + third * d4.u;
+  x.theta += sixth_ * (r1 + 2.0 * (r2 + r3) + r4);
   x.theta = std::clamp(x.theta, p_.theta_min, p_.theta_max);
 }
 

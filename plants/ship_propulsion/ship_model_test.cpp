@@ -139,6 +139,18 @@ TEST(PropellerTable, BeyondTheLastRowExtendsTheLastSegment) {
                      0.13470 + (0.13470 - 0.11745), -0.08048 + (-0.08048 + 0.07516), kTight);
 }
 
+TEST(PropellerTable, FarOffAndNotANumberPitchesStayInTheTable) {
+  // The bucket index is clamped before it becomes an integer: a pitch far beyond the rows still
+  // extends the last segment, and NaN gives NaN (under the sanitizers: without reading outside
+  // the table).
+  const PropellerTable table = PropellerTable::Default();
+  const double far = 1e6;
+  const double da = (0.6586 - 0.6161) / 0.1;
+  EXPECT_NEAR(table.At(far).a, 0.6586 + (far - 1.4) * da, 1e-9 * far * da);
+  EXPECT_NEAR(table.At(-far).a, -0.6 * (0.6586 + (far - 1.4) * da), 1e-9 * far * da);
+  EXPECT_TRUE(std::isnan(table.At(std::nan("")).a));
+}
+
 TEST(PropellerTable, UnevenRowSpacingInterpolatesBetweenTheRightRows) {
   // Rows 0.02 and 0.98 apart: the bucket grid must still map each theta to its own segment.
   const PropellerTable table(
@@ -289,7 +301,7 @@ TEST(ShipModel, StepMatchesAHandWrittenRk4) {
   want.q_e += h / 6 * (k1.q_e + 2 * k2.q_e + 2 * k3.q_e + k4.q_e);
   want.u += h / 6 * (k1.u + 2 * k2.u + 2 * k3.u + k4.u);
   State x = x0;
-  model.Step(x, in, h);
+  model.Step(x, in);
   ExpectStateNear(x, want, 1e-12);
   // And it did move: a step is not the identity.
   EXPECT_GT(std::abs(x.n - x0.n), 1e-6);
@@ -303,11 +315,11 @@ TEST(ShipModel, StepKeepsThePitchWithinItsLimits) {
   in.y = 0.8;
   in.pitch_rate = 0.05;
   State x{p.theta_max - 1e-3, 2.5, 8e5, 8.0};
-  model.Step(x, in, 0.1);  // 0.05 * 0.1 = 5e-3 would pass the limit
+  model.Step(x, in);  // 0.05 * 0.1 = 5e-3 would pass the limit
   EXPECT_EQ(x.theta, p.theta_max);
   in.pitch_rate = -0.05;
   x.theta = p.theta_min + 1e-3;
-  model.Step(x, in, 0.1);
+  model.Step(x, in);
   EXPECT_EQ(x.theta, p.theta_min);
 }
 

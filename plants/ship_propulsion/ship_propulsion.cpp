@@ -108,8 +108,10 @@ class ShipPropulsion final : public Plant {
   explicit ShipPropulsion(const Params& params)
       : Plant(params),
         p_(ReadParameters(params)),
-        model_(p_, params.Has("propeller_table") ? ReadTable(params.GetPath("propeller_table"))
-                                                 : ship::PropellerTable::Default()),
+        model_(p_,
+               params.Has("propeller_table") ? ReadTable(params.GetPath("propeller_table"))
+                                             : ship::PropellerTable::Default(),
+               static_cast<int>(params.GetInt("substeps"))),
         noise_(params.GetBool("noise")),
         substeps_(static_cast<int>(params.GetInt("substeps"))) {
     const auto file = params.GetPath("scenario");
@@ -123,6 +125,7 @@ class ShipPropulsion final : public Plant {
                         parse::Format(p_.controller_period) + " s.");
     }
     samples_ = std::llround(scenario_.duration / scenario_.sample_period);
+    tick_noise_.assign(2 * static_cast<std::size_t>(ticks_), 0.0);
     n_ref_step_ = p_.n_ref_rate * p_.controller_period;
     integral_gain_ = p_.k_p * p_.controller_period / p_.t_i;
     t_ext_phi_ = std::exp(-p_.controller_period / p_.t_ext_tau);  // exact Gauss-Markov update
@@ -225,9 +228,18 @@ class ShipPropulsion final : public Plant {
       pitch_.Set(s.pitch.Draw(profile_rng, s.duration), theta0);
       shaft_.Set(s.shaft_speed.Draw(profile_rng, s.duration), n0);
     } else {
-      lever_.Set(s.lever.Draw(profile_rng, s.duration), *s.initial_lever);
+      // The combinator's set-points are steps wherever the lever's are.
+      std::vector<ship::Profile::Step> lever = s.lever.Draw(profile_rng, s.duration);
+      std::vector<ship::Profile::Step> pitch = lever, shaft = lever;
+      for (std::size_t j = 0; j < lever.size(); ++j) {
+        pitch[j].value = ship::CombinatorPitch(p_, lever[j].value);
+        shaft[j].value = ship::CombinatorShaftSpeed(p_, lever[j].value);
+      }
       theta0 = ship::CombinatorPitch(p_, *s.initial_lever);
       n0 = ship::CombinatorShaftSpeed(p_, *s.initial_lever);
+      lever_.Set(std::move(lever), *s.initial_lever);
+      pitch_.Set(std::move(pitch), theta0);
+      shaft_.Set(std::move(shaft), n0);
     }
     const ship::Model::Steady steady = model_.SteadyState(theta0, n0);
     x_ = steady.x;
@@ -239,9 +251,10 @@ class ShipPropulsion final : public Plant {
     k_ = 0;
   }
 
-  // One controller tick at time t: measure, set references, run the governor and the pitch
-  // controller; the outputs are held until the next tick.
-  void Tick(double t) {
+  // One controller tick at time t, with the noise v_theta, v_n of the two sensors the
+  // controllers read: measure, set references, run the governor and the pitch controller; the
+  // outputs are held until the next tick.
+  void Tick(double t, double v_theta, double v_n) {
     // Faults active now.
     double dn = 0.0, dtheta = 0.0, gain = 1.0, leak = 0.0;
     bool loss = false;
@@ -257,20 +270,12 @@ class ShipPropulsion final : public Plant {
           break;
       }
     }
-    const double v_theta = noise_ ? p_.sigma_theta * streams_[0]() : 0.0;
-    const double v_n = noise_ ? p_.sigma_n * streams_[1]() : 0.0;
     theta_m_ = x_.theta + dtheta + v_theta;
     n_m_ = loss ? 0.0 : x_.n + dn + v_n;
 
-    double n_set;
-    if (scenario_.separate) {
-      theta_ref_ = pitch_.At(t);
-      n_set = shaft_.At(t);
-    } else {
-      lever_now_ = lever_.At(t);
-      theta_ref_ = ship::CombinatorPitch(p_, lever_now_);
-      n_set = ship::CombinatorShaftSpeed(p_, lever_now_);
-    }
+    if (!scenario_.separate) lever_now_ = lever_.At(t);
+    theta_ref_ = pitch_.At(t);
+    const double n_set = shaft_.At(t);
     n_ref_ += std::clamp(n_set - n_ref_, -n_ref_step_, n_ref_step_);
 
     // PI governor with anti-windup: integrate only while the fuel index is not saturated.
@@ -289,7 +294,19 @@ class ShipPropulsion final : public Plant {
   bool DoStep(std::span<double> out) override {
     if (k_ >= samples_) return false;
     const double t0 = static_cast<double>(k_) * scenario_.sample_period;
-    Tick(t0);
+    // The sample's sensor noise for all its ticks at once: a loop of independent draws runs
+    // faster than draws between the integration steps, and each channel's numbers come in the
+    // same order either way.
+    const auto ticks = static_cast<std::size_t>(ticks_);
+    double* v_theta = tick_noise_.data();
+    double* v_n = v_theta + ticks;
+    if (noise_) {
+      for (std::size_t j = 0; j < ticks; ++j) {
+        v_theta[j] = p_.sigma_theta * streams_[0]();
+        v_n[j] = p_.sigma_n * streams_[1]();
+      }
+    }
+    Tick(t0, v_theta[0], v_n[0]);
     const ship::Propeller f = model_.Forces(x_.theta, x_.n, x_.u);
     std::size_t i = 0;
     out[i++] = theta_m_;
@@ -312,10 +329,12 @@ class ShipPropulsion final : public Plant {
       if (t0 >= fault.start && t0 < fault.end) out[flags + fault.flag] = 1.0;
     }
 
-    const double h = p_.controller_period / substeps_;
     for (int tick = 0; tick < ticks_; ++tick) {
-      if (tick > 0) Tick(t0 + tick * p_.controller_period);
-      for (int s = 0; s < substeps_; ++s) model_.Step(x_, in_, h);
+      if (tick > 0) {
+        const auto j = static_cast<std::size_t>(tick);
+        Tick(t0 + tick * p_.controller_period, v_theta[j], v_n[j]);
+      }
+      for (int s = 0; s < substeps_; ++s) model_.Step(x_, in_);
     }
     ++k_;
     return true;
@@ -334,9 +353,10 @@ class ShipPropulsion final : public Plant {
   double n_ref_step_ = 0.0, integral_gain_ = 0.0, t_ext_phi_ = 0.0, t_ext_scale_ = 0.0;
   std::vector<std::string> fault_names_;
   std::vector<Fault> faults_;
+  std::vector<double> tick_noise_;  // a sample's pitch then shaft speed sensor noise, per tick
   // run state
-  ship::NormalStream streams_[5];  // theta, n, U, Y, T_ext
-  Staircase lever_, pitch_, shaft_;
+  ship::NormalStream streams_[5];    // theta, n, U, Y, T_ext
+  Staircase lever_, pitch_, shaft_;  // in combinator mode, pitch_ and shaft_ follow lever_
   ship::State x_;
   ship::Inputs in_;
   double n_ref_ = 0.0;
