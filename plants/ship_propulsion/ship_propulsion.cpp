@@ -21,26 +21,53 @@ namespace fdi::plugins {
 
 namespace {
 
-// A reference held between steps, read at increasing times.
-class Staircase {
+// The set-points (lever, pitch, shaft speed), held between their steps and read at increasing
+// times: one list of change times for all three, so a tick between changes costs one comparison.
+class SetPoints {
  public:
-  void Set(std::vector<ship::Profile::Step> steps, double initial) {
+  struct Values {
+    double lever, pitch, shaft;
+  };
+  struct Step {
+    double t;
+    Values values;
+  };
+  void Set(std::vector<Step> steps, const Values& initial) {
     steps_ = std::move(steps);
-    initial_ = initial;
     next_ = 0;
-    value_ = initial;
+    now_ = initial;
+    next_t_ = steps_.empty() ? HUGE_VAL : steps_.front().t;
   }
-  double At(double t) {
-    while (next_ < steps_.size() && steps_[next_].t <= t + 1e-9) value_ = steps_[next_++].value;
-    return value_;
+  const Values& At(double t) {
+    if (t + 1e-9 >= next_t_) {
+      while (next_ < steps_.size() && steps_[next_].t <= t + 1e-9) now_ = steps_[next_++].values;
+      next_t_ = next_ < steps_.size() ? steps_[next_].t : HUGE_VAL;
+    }
+    return now_;
   }
 
  private:
-  std::vector<ship::Profile::Step> steps_;
-  double initial_ = 0.0;
+  std::vector<Step> steps_;
   std::size_t next_ = 0;
-  double value_ = 0.0;
+  double next_t_ = HUGE_VAL;
+  Values now_{};
 };
+
+// The two step lists of separate mode as one, from the initial values on.
+std::vector<SetPoints::Step> Merge(const std::vector<ship::Profile::Step>& pitch,
+                                   const std::vector<ship::Profile::Step>& shaft,
+                                   SetPoints::Values values) {
+  std::vector<SetPoints::Step> steps;
+  std::size_t i = 0, j = 0;
+  while (i < pitch.size() || j < shaft.size()) {
+    const double t = std::min(i < pitch.size() ? pitch[i].t : HUGE_VAL,
+                              j < shaft.size() ? shaft[j].t : HUGE_VAL);
+    while (i < pitch.size() && pitch[i].t == t) values.pitch = pitch[i++].value;
+    while (j < shaft.size() && shaft[j].t == t) values.shaft = shaft[j++].value;
+    steps.push_back({t, values});
+  }
+  return steps;
+}
 
 ship::PropellerTable ReadTable(const std::filesystem::path& file) {
   CsvReader csv(file);
@@ -125,7 +152,6 @@ class ShipPropulsion final : public Plant {
                         parse::Format(p_.controller_period) + " s.");
     }
     samples_ = std::llround(scenario_.duration / scenario_.sample_period);
-    tick_noise_.assign(2 * static_cast<std::size_t>(ticks_), 0.0);
     n_ref_step_ = p_.n_ref_rate * p_.controller_period;
     integral_gain_ = p_.k_p * p_.controller_period / p_.t_i;
     t_ext_phi_ = std::exp(-p_.controller_period / p_.t_ext_tau);  // exact Gauss-Markov update
@@ -225,21 +251,24 @@ class ShipPropulsion final : public Plant {
     if (s.separate) {
       theta0 = *s.initial_pitch;
       n0 = *s.initial_shaft_speed;
-      pitch_.Set(s.pitch.Draw(profile_rng, s.duration), theta0);
-      shaft_.Set(s.shaft_speed.Draw(profile_rng, s.duration), n0);
+      const SetPoints::Values initial{0.0, theta0, n0};
+      set_points_.Set(Merge(s.pitch.Draw(profile_rng, s.duration),
+                            s.shaft_speed.Draw(profile_rng, s.duration), initial),
+                      initial);
     } else {
       // The combinator's set-points are steps wherever the lever's are.
-      std::vector<ship::Profile::Step> lever = s.lever.Draw(profile_rng, s.duration);
-      std::vector<ship::Profile::Step> pitch = lever, shaft = lever;
-      for (std::size_t j = 0; j < lever.size(); ++j) {
-        pitch[j].value = ship::CombinatorPitch(p_, lever[j].value);
-        shaft[j].value = ship::CombinatorShaftSpeed(p_, lever[j].value);
+      const auto combinator = [&](double lever) {
+        return SetPoints::Values{lever, ship::CombinatorPitch(p_, lever),
+                                 ship::CombinatorShaftSpeed(p_, lever)};
+      };
+      std::vector<SetPoints::Step> steps;
+      for (const auto& step : s.lever.Draw(profile_rng, s.duration)) {
+        steps.push_back({step.t, combinator(step.value)});
       }
-      theta0 = ship::CombinatorPitch(p_, *s.initial_lever);
-      n0 = ship::CombinatorShaftSpeed(p_, *s.initial_lever);
-      lever_.Set(std::move(lever), *s.initial_lever);
-      pitch_.Set(std::move(pitch), theta0);
-      shaft_.Set(std::move(shaft), n0);
+      const SetPoints::Values initial = combinator(*s.initial_lever);
+      theta0 = initial.pitch;
+      n0 = initial.shaft;
+      set_points_.Set(std::move(steps), initial);
     }
     const ship::Model::Steady steady = model_.SteadyState(theta0, n0);
     x_ = steady.x;
@@ -251,10 +280,9 @@ class ShipPropulsion final : public Plant {
     k_ = 0;
   }
 
-  // One controller tick at time t, with the noise v_theta, v_n of the two sensors the
-  // controllers read: measure, set references, run the governor and the pitch controller; the
-  // outputs are held until the next tick.
-  void Tick(double t, double v_theta, double v_n) {
+  // One controller tick at time t: measure, set references, run the governor and the pitch
+  // controller; the outputs are held until the next tick.
+  void Tick(double t) {
     // Faults active now.
     double dn = 0.0, dtheta = 0.0, gain = 1.0, leak = 0.0;
     bool loss = false;
@@ -270,12 +298,15 @@ class ShipPropulsion final : public Plant {
           break;
       }
     }
+    const double v_theta = noise_ ? p_.sigma_theta * streams_[0]() : 0.0;
+    const double v_n = noise_ ? p_.sigma_n * streams_[1]() : 0.0;
     theta_m_ = x_.theta + dtheta + v_theta;
     n_m_ = loss ? 0.0 : x_.n + dn + v_n;
 
-    if (!scenario_.separate) lever_now_ = lever_.At(t);
-    theta_ref_ = pitch_.At(t);
-    const double n_set = shaft_.At(t);
+    const SetPoints::Values& set = set_points_.At(t);
+    lever_now_ = set.lever;
+    theta_ref_ = set.pitch;
+    const double n_set = set.shaft;
     n_ref_ += std::clamp(n_set - n_ref_, -n_ref_step_, n_ref_step_);
 
     // PI governor with anti-windup: integrate only while the fuel index is not saturated.
@@ -294,19 +325,7 @@ class ShipPropulsion final : public Plant {
   bool DoStep(std::span<double> out) override {
     if (k_ >= samples_) return false;
     const double t0 = static_cast<double>(k_) * scenario_.sample_period;
-    // The sample's sensor noise for all its ticks at once: a loop of independent draws runs
-    // faster than draws between the integration steps, and each channel's numbers come in the
-    // same order either way.
-    const auto ticks = static_cast<std::size_t>(ticks_);
-    double* v_theta = tick_noise_.data();
-    double* v_n = v_theta + ticks;
-    if (noise_) {
-      for (std::size_t j = 0; j < ticks; ++j) {
-        v_theta[j] = p_.sigma_theta * streams_[0]();
-        v_n[j] = p_.sigma_n * streams_[1]();
-      }
-    }
-    Tick(t0, v_theta[0], v_n[0]);
+    Tick(t0);
     const ship::Propeller f = model_.Forces(x_.theta, x_.n, x_.u);
     std::size_t i = 0;
     out[i++] = theta_m_;
@@ -330,10 +349,7 @@ class ShipPropulsion final : public Plant {
     }
 
     for (int tick = 0; tick < ticks_; ++tick) {
-      if (tick > 0) {
-        const auto j = static_cast<std::size_t>(tick);
-        Tick(t0 + tick * p_.controller_period, v_theta[j], v_n[j]);
-      }
+      if (tick > 0) Tick(t0 + tick * p_.controller_period);
       for (int s = 0; s < substeps_; ++s) model_.Step(x_, in_);
     }
     ++k_;
@@ -353,10 +369,9 @@ class ShipPropulsion final : public Plant {
   double n_ref_step_ = 0.0, integral_gain_ = 0.0, t_ext_phi_ = 0.0, t_ext_scale_ = 0.0;
   std::vector<std::string> fault_names_;
   std::vector<Fault> faults_;
-  std::vector<double> tick_noise_;  // a sample's pitch then shaft speed sensor noise, per tick
   // run state
-  ship::NormalStream streams_[5];    // theta, n, U, Y, T_ext
-  Staircase lever_, pitch_, shaft_;  // in combinator mode, pitch_ and shaft_ follow lever_
+  ship::NormalStream streams_[5];  // theta, n, U, Y, T_ext
+  SetPoints set_points_;
   ship::State x_;
   ship::Inputs in_;
   double n_ref_ = 0.0;

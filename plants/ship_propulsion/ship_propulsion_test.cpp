@@ -315,6 +315,22 @@ TEST(ShipPropulsion, SeparateModeSettlesInTheSteadyStateOfItsSetPoints) {
   EXPECT_NEAR(run.At("Y", 1499), y, 1e-4 * y);
 }
 
+TEST(ShipPropulsion, SeparateModeInterleavesTheStepsOfBothSetPoints) {
+  // Pitch and shaft speed steps at their own times, two of them at the same time: each set-point
+  // follows its own list. The pitch reference is not rate limited, n_ref settles 0.05 rev/s per s
+  // after its steps (0.1 rev/s takes 2 s).
+  const Trace run = Simulate(Separate(
+      400, "pitch = 50:0.7, 150:0.9, 250:0.6\nshaft_speed = 100:2.0, 150:2.1, 300:1.95\n"));
+  const std::pair<std::size_t, std::pair<double, double>> want[] = {
+      {49, {0.8, 2.1}},  {60, {0.7, 2.1}},   {110, {0.7, 2.0}},
+      {149, {0.7, 2.0}}, {160, {0.9, 2.1}},  {260, {0.6, 2.1}},
+      {299, {0.6, 2.1}}, {310, {0.6, 1.95}}, {399, {0.6, 1.95}}};
+  for (const auto& [k, refs] : want) {
+    EXPECT_NEAR(run.At("theta_ref", k), refs.first, 1e-12) << "sample " << k;
+    EXPECT_NEAR(run.At("n_ref", k), refs.second, 1e-12) << "sample " << k;
+  }
+}
+
 TEST(ShipPropulsion, SeparateModeRateLimitsTheShaftSpeedReference) {
   const Trace run = Simulate(Separate(200, "shaft_speed = 100:1.9\n"));
   // 0.05 rev/s per s: 0.2 rev/s takes 4 s. Each logged sample is at most one 0.1 s tick off.
