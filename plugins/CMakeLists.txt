@@ -1,2 +1,3 @@
 add_subdirectory(difference)
 add_subdirectory(linear)
+add_subdirectory(mlp)

@@ -712,8 +712,12 @@ std::vector<TrainReport> Chain::Train(std::ostream& log) {
     log << "  stopped: " << report.summary.stop_reason << " after " << report.summary.epochs
         << " epochs, " << report.summary.seconds << " s\n"
         << "  train MSE " << report.summary.train_mse << ", validation MSE "
-        << report.summary.validation_mse << "\n"
-        << "  saved to " << report.file.string() << "\n";
+        << report.summary.validation_mse << "\n";
+    // The model's own figures, those that fit on a line (lists and tables stay in the file).
+    for (const auto& [key, value] : report.summary.details.items()) {
+      if (value.is_primitive()) log << "  " << key << ": " << value.dump() << "\n";
+    }
+    log << "  saved to " << report.file.string() << "\n";
     reports.push_back(std::move(report));
   }
   impl_->ready = false;

@@ -1,0 +1,2 @@
+// Tests of the mlp plugin: written next.
+#include <gtest/gtest.h>
