@@ -108,6 +108,33 @@ double Plant::plant_sample_period() const {
 Model::Model(const Params& params) : Stage(Role::kModel, params) {}
 Model::~Model() = default;
 
+void Model::DeclareEstimatorParams(ParamSchema& s) {
+  s.Required("inputs", ParamType::kList, "",
+             "Input channels, with delays if wanted: theta_m Y_m U_m[-25]");
+  s.Required("target", ParamType::kList, "", "The measured channel(s) the model learns");
+  s.Add("output", ParamType::kList, "", "",
+        "The estimate channel(s) it writes (default: <target>_hat)");
+}
+
+void Model::DeclareEstimator(const Params& p) {
+  for (const auto& in : p.GetList("inputs")) DeclareInput(in);
+  if (inputs().empty()) throw ConfigError("[" + section() + "]: inputs is empty.");
+  const auto targets = p.GetList("target");
+  auto outputs = p.GetList("output");
+  if (outputs.empty()) {
+    for (const auto& t : targets) outputs.push_back(t + "_hat");
+  }
+  if (targets.empty() || outputs.size() != targets.size()) {
+    throw ConfigError("[" + section() + "]: output names " + std::to_string(outputs.size()) +
+                      " channels for " + std::to_string(targets.size()) +
+                      " targets; give one per target.");
+  }
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    DeclareTarget(targets[i]);
+    DeclareOutput(outputs[i]);
+  }
+}
+
 void Model::DeclareTarget(std::string channel) {
   const ChannelRef ref = ChannelRef::Parse(channel, "[" + section() + "]");
   if (ref.delay != 0) {

@@ -18,33 +18,12 @@ class Linear final : public Model {
   static constexpr const char* kFormat = "fdi.linear";
   static constexpr int kFormatVersion = 1;
 
-  static void DeclareParams(ParamSchema& s) {
-    s.Required("inputs", ParamType::kList, "",
-               "Input channels, with delays if wanted: theta_m Y_m U_m[-25]");
-    s.Required("target", ParamType::kList, "", "The measured channel(s) the model learns");
-    s.Add("output", ParamType::kList, "", "",
-          "The estimate channel(s) it writes (default: <target>_hat)");
-  }
+  static void DeclareParams(ParamSchema& s) { DeclareEstimatorParams(s); }
 
   explicit Linear(const Params& p) : Model(p) {
-    for (const auto& in : p.GetList("inputs")) DeclareInput(in);
-    if (inputs().empty()) throw ConfigError("[" + section() + "]: inputs is empty.");
-    const auto targets = p.GetList("target");
-    auto outputs = p.GetList("output");
-    if (outputs.empty()) {
-      for (const auto& t : targets) outputs.push_back(t + "_hat");
-    }
-    if (targets.empty() || outputs.size() != targets.size()) {
-      throw ConfigError("[" + section() + "]: output names " + std::to_string(outputs.size()) +
-                        " channels for " + std::to_string(targets.size()) +
-                        " targets; give one per target.");
-    }
-    for (std::size_t i = 0; i < targets.size(); ++i) {
-      DeclareTarget(targets[i]);
-      DeclareOutput(outputs[i]);
-    }
+    DeclareEstimator(p);
     const auto n_in = static_cast<Eigen::Index>(inputs().size());
-    const auto n_out = static_cast<Eigen::Index>(targets.size());
+    const auto n_out = static_cast<Eigen::Index>(targets().size());
     weights_ = Eigen::MatrixXd::Zero(n_out, n_in);
     bias_ = Eigen::VectorXd::Zero(n_out);
   }

@@ -23,11 +23,7 @@ namespace fdi::plugins {
 class Mlp final : public Model {
  public:
   static void DeclareParams(ParamSchema& s) {
-    s.Required("inputs", ParamType::kList, "",
-               "Input channels, with delays if wanted: theta_m Y_m U_m[-25]");
-    s.Required("target", ParamType::kList, "", "The measured channel(s) the model learns");
-    s.Add("output", ParamType::kList, "", "",
-          "The estimate channel(s) it writes (default: <target>_hat)");
+    DeclareEstimatorParams(s);
     s.Add("hidden", ParamType::kList, "10", "", "Neurons of each hidden layer, e.g. 10 or 20 10");
     s.Add("activation", "tanh", "", "Hidden-layer neuron function")
         .Choices({"tanh", "logistic", "relu"});
@@ -47,8 +43,9 @@ class Mlp final : public Model {
         .Min(1);
     s.Add("time_limit", d.time_limit, "s", "Limit on the whole training run (0: none)").Min(0);
     s.Add("mu", d.mu, "", "lm: initial damping").Min(1e-300);
-    s.Add("mu_decrease", d.mu_decrease, "", "lm: damping factor after a good step").Min(1e-12).Max(
-        0.999999);
+    s.Add("mu_decrease", d.mu_decrease, "", "lm: damping factor after a good step")
+        .Min(1e-12)
+        .Max(0.999999);
     s.Add("mu_increase", d.mu_increase, "", "lm: damping factor after a bad step").Min(1.000001);
     s.Add("mu_max", d.mu_max, "", "lm: stop when the damping exceeds this").Min(1e-300);
     s.Add("eta", d.eta, "", "bpea: step length").Min(1e-300);
@@ -69,22 +66,7 @@ class Mlp final : public Model {
   }
 
   explicit Mlp(const Params& p) : Model(p) {
-    for (const auto& in : p.GetList("inputs")) DeclareInput(in);
-    if (inputs().empty()) throw ConfigError("[" + section() + "]: inputs is empty.");
-    const auto targets = p.GetList("target");
-    auto outputs = p.GetList("output");
-    if (outputs.empty()) {
-      for (const auto& t : targets) outputs.push_back(t + "_hat");
-    }
-    if (targets.empty() || outputs.size() != targets.size()) {
-      throw ConfigError("[" + section() + "]: output names " + std::to_string(outputs.size()) +
-                        " channels for " + std::to_string(targets.size()) +
-                        " targets; give one per target.");
-    }
-    for (std::size_t i = 0; i < targets.size(); ++i) {
-      DeclareTarget(targets[i]);
-      DeclareOutput(outputs[i]);
-    }
+    DeclareEstimator(p);
     for (const auto& h : p.GetList("hidden")) {
       const auto value = parse::Int(h);
       if (!value || *value < 1 || *value > 100000) {
@@ -117,7 +99,7 @@ class Mlp final : public Model {
     whiteness_lags_ = static_cast<int>(p.GetInt("whiteness_lags"));
 
     const auto n_in = static_cast<int>(inputs().size());
-    const auto n_out = static_cast<int>(targets.size());
+    const auto n_out = static_cast<int>(targets().size());
     model_.network = mlp::Network(n_in, hidden_, n_out, activation_);
     model_.input_offset = Eigen::VectorXd::Zero(n_in);
     model_.input_scale = Eigen::VectorXd::Ones(n_in);
@@ -212,6 +194,7 @@ class Mlp final : public Model {
     d["algorithm"] = mlp::AlgorithmName(options.algorithm);
     d["restarts"] = options.restarts;
     d["best_restart"] = result.best_restart;
+    d["update_seconds"] = result.update_seconds;
     if (data.target_noise_std.size() > 0 && data.target_noise_std.minCoeff() > 0.0) {
       const double variance =
           data.target_noise_std.squaredNorm() / static_cast<double>(data.target_noise_std.size());
@@ -268,8 +251,8 @@ class Mlp final : public Model {
     for (std::size_t l = 0; l + 1 < layers.size(); ++l) {
       hidden.push_back(static_cast<int>(layers[l].weights.rows()));
     }
-    if (hidden != hidden_ || (!layers.empty() && layers.size() > 1 &&
-                              layers.front().activation != activation_)) {
+    if (hidden != hidden_ ||
+        (!layers.empty() && layers.size() > 1 && layers.front().activation != activation_)) {
       throw DataError(where + " holds hidden layers " + Join(hidden) + " (" +
                       ActivationName(layers.front().activation) + "); the config asks for " +
                       Join(hidden_) + " (" + ActivationName(activation_) +

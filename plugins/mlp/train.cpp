@@ -13,8 +13,7 @@ Algorithm ParseAlgorithm(const std::string& name) {
   if (name == "lm") return Algorithm::kLm;
   if (name == "bpea") return Algorithm::kBpea;
   if (name == "adam") return Algorithm::kAdam;
-  throw std::invalid_argument("unknown training algorithm '" + name +
-                              "'; known: lm, bpea, adam");
+  throw std::invalid_argument("unknown training algorithm '" + name + "'; known: lm, bpea, adam");
 }
 
 const char* AlgorithmName(Algorithm algorithm) {
@@ -40,8 +39,7 @@ std::string TrainOptions::Problem() const {
   return "";
 }
 
-double RawMse(const Eigen::Ref<const Eigen::MatrixXd>& error,
-              const Eigen::VectorXd& output_scale) {
+double RawMse(const Eigen::Ref<const Eigen::MatrixXd>& error, const Eigen::VectorXd& output_scale) {
   if (error.size() == 0) return 0.0;
   return (output_scale.asDiagonal() * error).squaredNorm() / static_cast<double>(error.size());
 }
@@ -101,6 +99,7 @@ class Run {
   // Records an epoch whose training MSE is `train_mse` at the network's current weights; false
   // when the run should stop (stop_reason() says why).
   bool Epoch(double train_mse) {
+    updates_ += std::chrono::duration<double>(Clock::now() - last_).count();
     ++epochs_;
     const bool validating = data_.xv.cols() > 0;
     const double validation =
@@ -124,6 +123,7 @@ class Run {
     if (options_.time_limit > 0.0 && seconds >= options_.time_limit) {
       return Stop("reached the time limit");
     }
+    last_ = Clock::now();
     return true;
   }
   bool Stop(std::string why) {
@@ -136,6 +136,9 @@ class Run {
   }
 
   int epochs() const { return epochs_; }
+  // Seconds between the epochs' evaluations: the weight updates (with the training error an
+  // update computes anyway, but not the evaluation that Epoch adds).
+  double update_seconds() const { return updates_; }
   double best_validation() const { return best_validation_; }
   double best_train() const { return best_train_; }
   const std::string& stop_reason() const { return stop_reason_; }
@@ -147,6 +150,8 @@ class Run {
   int restart_;
   Clock::time_point started_;
   std::vector<EpochRecord>& history_;
+  Clock::time_point last_ = Clock::now();
+  double updates_ = 0.0;
   int epochs_ = 0;
   int fails_ = 0;
   double best_validation_ = HUGE_VAL;
@@ -280,6 +285,7 @@ TrainResult Train(Network& network, const TrainData& data, const TrainOptions& o
     }
     run.Restore();
     result.epochs += run.epochs();
+    result.update_seconds += run.update_seconds();
     if (run.best_validation() < best) {
       best = run.best_validation();
       kept = net.Parameters();

@@ -57,6 +57,7 @@ struct TrainResult {
   int epochs = 0;           // over all restarts
   int best_restart = 0;
   double seconds = 0.0;
+  double update_seconds = 0.0;  // of those, in the weight updates (not the per-epoch evaluation)
   double train_mse = 0.0;       // raw units, of the kept weights
   double validation_mse = 0.0;  // raw units, of the kept weights (train MSE without validation)
   std::vector<EpochRecord> history;

@@ -163,9 +163,16 @@ class FDI_EXPORT Model : public Stage {
   /// The model as a feed-forward network, if it is one (else nullptr).
   const NetworkView* network_view() const { return DoNetworkView(); }
 
+  /// The keys of an estimator of `target` channels from `inputs` (with delays), written as
+  /// `output` channels (default <target>_hat): for a model's DeclareParams.
+  static void DeclareEstimatorParams(ParamSchema& s);
+
  protected:
   explicit Model(const Params& params);
   void DeclareTarget(std::string channel);
+  /// Reads the keys of DeclareEstimatorParams and declares the inputs, targets and outputs;
+  /// throws ConfigError for no inputs or an output count that differs from the targets'.
+  void DeclareEstimator(const Params& params);
 
  private:
   virtual void DoPredict(std::span<const double> in, std::span<double> out) = 0;
