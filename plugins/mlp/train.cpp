@@ -36,6 +36,9 @@ std::string TrainOptions::Problem() const {
   if (!(eta > 0.0)) return "eta must be positive";
   if (!(learning_rate > 0.0)) return "learning_rate must be positive";
   if (batch_size < 1) return "batch_size must be at least 1";
+  if (!(beta1 >= 0.0 && beta1 < 1.0)) return "beta1 must lie in [0, 1)";
+  if (!(beta2 >= 0.0 && beta2 < 1.0)) return "beta2 must lie in [0, 1)";
+  if (!(epsilon > 0.0)) return "epsilon must be positive";
   return "";
 }
 
@@ -117,6 +120,7 @@ class Run {
                   " epochs");
     }
     if (options_.target_mse > 0.0 && train_mse <= options_.target_mse) {
+      reached_target_ = true;
       return Stop("training MSE reached target_mse");
     }
     if (epochs_ >= options_.epochs) return Stop("reached the maximum of epochs");
@@ -141,6 +145,7 @@ class Run {
   double update_seconds() const { return updates_; }
   double best_validation() const { return best_validation_; }
   double best_train() const { return best_train_; }
+  bool reached_target() const { return reached_target_; }
   const std::string& stop_reason() const { return stop_reason_; }
 
  private:
@@ -154,6 +159,7 @@ class Run {
   double updates_ = 0.0;
   int epochs_ = 0;
   int fails_ = 0;
+  bool reached_target_ = false;
   double best_validation_ = HUGE_VAL;
   double best_train_ = HUGE_VAL;
   Eigen::VectorXd best_;
@@ -277,11 +283,13 @@ TrainResult Train(Network& network, const TrainData& data, const TrainOptions& o
     Network net = network;
     const std::uint64_t seed = RestartSeed(options.seed, r);
     net.Initialize(seed);
+    // The sample order's stream apart from the initial weights' stream.
+    const std::uint64_t order_seed = RestartSeed(seed, -1);
     Run run(net, data, options, r, started, result.history);
     switch (options.algorithm) {
       case Algorithm::kLm: LevenbergMarquardt(net, data, options, run); break;
-      case Algorithm::kBpea: Bpea(net, data, options, seed, run); break;
-      case Algorithm::kAdam: Adam(net, data, options, seed, run); break;
+      case Algorithm::kBpea: Bpea(net, data, options, order_seed, run); break;
+      case Algorithm::kAdam: Adam(net, data, options, order_seed, run); break;
     }
     run.Restore();
     result.epochs += run.epochs();
@@ -296,7 +304,7 @@ TrainResult Train(Network& network, const TrainData& data, const TrainOptions& o
     }
     const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
     if (options.time_limit > 0.0 && seconds >= options.time_limit) break;
-    if (options.target_mse > 0.0 && run.best_train() <= options.target_mse) break;
+    if (run.reached_target()) break;  // no restart needed
   }
   if (kept.size() == 0) {  // no restart ran an epoch (an error from the first step on)
     result.stop_reason = "no epoch lowered the error";
