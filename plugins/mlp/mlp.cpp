@@ -67,6 +67,11 @@ class Mlp final : public Model {
 
   explicit Mlp(const Params& p) : Model(p) {
     DeclareEstimator(p);
+    if (p.GetList("hidden").empty()) {
+      throw ConfigError("[" + section() +
+                        "] hidden: give at least one hidden layer (for an affine model use the "
+                        "linear plugin).");
+    }
     for (const auto& h : p.GetList("hidden")) {
       const auto value = parse::Int(h);
       if (!value || *value < 1 || *value > 100000) {
@@ -182,6 +187,7 @@ class Mlp final : public Model {
     model_.output_offset = out_mean;
     model_.output_scale = out_std;
     trained_ = true;
+    trained_here_ = true;
     Allocate();
 
     TrainSummary summary;
@@ -207,7 +213,8 @@ class Mlp final : public Model {
     const Eigen::MatrixXd& wy = held_out ? scaled.yv : scaled.y;
     const Eigen::VectorXd residual = (network.Outputs(wx) - wy).row(0).transpose();
     d["whiteness_lags"] = whiteness_lags_;
-    d["whiteness_share_inside"] = mlp::WhitenessShare(residual, whiteness_lags_);
+    const double share = mlp::WhitenessShare(residual, whiteness_lags_);
+    d["whiteness_share_inside"] = std::isnan(share) ? nlohmann::json() : nlohmann::json(share);
     d["whiteness_on"] = held_out ? "validation" : "training";
     nlohmann::json history = nlohmann::json::array();
     for (const auto& e : result.history) {
@@ -219,19 +226,25 @@ class Mlp final : public Model {
   }
 
   void DoSave(const std::filesystem::path& file) const override {
+    if (!trained_) {
+      throw RunError("[" + section() + "]: the model is not trained, so there is nothing to save.");
+    }
     mlp::ModelFile f = model_;
     f.inputs.clear();
     for (const auto& in : inputs()) f.inputs.push_back(in);
     f.targets = targets();
     f.outputs.clear();
     for (const auto& out : outputs()) f.outputs.push_back(out.name);
-    f.training = {{"stop_reason", report_.stop_reason},
-                  {"epochs", report_.epochs},
-                  {"seconds", report_.seconds},
-                  {"train_mse", report_.train_mse},
-                  {"validation_mse", report_.validation_mse}};
-    for (const auto& [key, value] : report_.details.items()) f.training[key] = value;
-    if (imported_) f.training = {{"imported", "nnsysid"}};
+    if (trained_here_) {
+      f.training = {{"stop_reason", report_.stop_reason},
+                    {"epochs", report_.epochs},
+                    {"seconds", report_.seconds},
+                    {"train_mse", report_.train_mse},
+                    {"validation_mse", report_.validation_mse}};
+      for (const auto& [key, value] : report_.details.items()) f.training[key] = value;
+    } else if (imported_) {
+      f.training = {{"imported", "nnsysid"}};
+    }  // else loaded: the loaded file's report, kept in model_
     WriteFileAtomically(file, mlp::ToJson(f).dump(1) + "\n");
   }
 
@@ -260,6 +273,7 @@ class Mlp final : public Model {
     }
     model_ = std::move(f);
     trained_ = true;
+    trained_here_ = false;
     Allocate();
   }
 
@@ -292,6 +306,7 @@ class Mlp final : public Model {
   int whiteness_lags_ = 20;
   mlp::ModelFile model_;
   bool trained_ = false;
+  bool trained_here_ = false;  // by DoTrain, so report_ is this model's
   bool imported_ = false;
   TrainSummary report_;
   Eigen::VectorXd scaled_in_, scaled_out_;

@@ -37,8 +37,7 @@ Eigen::VectorXd Numbers(const json& v, const std::string& where, const std::stri
   if (!v.is_array()) Bad(where, key, "must be a list of numbers");
   Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
   for (std::size_t i = 0; i < v.size(); ++i) {
-    out[static_cast<Eigen::Index>(i)] =
-        Number(v[i], where, key + "[" + std::to_string(i) + "]");
+    out[static_cast<Eigen::Index>(i)] = Number(v[i], where, key + "[" + std::to_string(i) + "]");
   }
   return out;
 }
@@ -165,8 +164,8 @@ ModelFile FromJson(const std::string& text, const std::string& where) {
     const json& layer = layers[l];
     if (!layer.is_object()) Bad(where, key, "must be an object");
     DenseLayer d;
-    d.activation = ActivationOf(Key(layer, "activation", where + " " + key), where,
-                                key + ".activation");
+    d.activation =
+        ActivationOf(Key(layer, "activation", where + " " + key), where, key + ".activation");
     const json& rows = Key(layer, "weights", where + " " + key);
     if (!rows.is_array() || rows.empty()) Bad(where, key + ".weights", "must be a list of rows");
     d.weights.resize(static_cast<Eigen::Index>(rows.size()), width);
@@ -186,8 +185,8 @@ ModelFile FromJson(const std::string& text, const std::string& where) {
     dense.push_back(std::move(d));
   }
   if (width != n_out) {
-    Bad(where, "layers", "end in " + std::to_string(width) + " outputs for " +
-                             std::to_string(n_out) + " targets");
+    Bad(where, "layers",
+        "end in " + std::to_string(width) + " outputs for " + std::to_string(n_out) + " targets");
   }
   if (dense.back().activation != Activation::kIdentity) {
     Bad(where, "layers", "must end in a linear (identity) output layer");
@@ -229,10 +228,10 @@ Eigen::MatrixXd ReadMatrix(const std::filesystem::path& file, const std::string&
       row.push_back(*v);
     }
     if (!rows.empty() && row.size() != rows.front().size()) {
-      throw DataError(key + " '" + file.string() + "' line " + std::to_string(line_number) +
-                      ": " + std::to_string(row.size()) + " values, but line " +
-                      std::to_string(first_line) + " has " +
-                      std::to_string(rows.front().size()) + ".");
+      throw DataError(key + " '" + file.string() + "' line " + std::to_string(line_number) + ": " +
+                      std::to_string(row.size()) + " values, but line " +
+                      std::to_string(first_line) + " has " + std::to_string(rows.front().size()) +
+                      ".");
     }
     if (rows.empty()) first_line = line_number;
     rows.push_back(std::move(row));
@@ -262,8 +261,7 @@ void ReadScale(const std::filesystem::path& file, const std::string& key, int co
   for (int i = 0; i < count; ++i) {
     if (!(m(i, 1) > 0.0)) {
       throw DataError(key + " '" + file.string() + "' row " + std::to_string(i + 1) +
-                      ": the standard deviation " + parse::Format(m(i, 1)) +
-                      " is not positive.");
+                      ": the standard deviation " + parse::Format(m(i, 1)) + " is not positive.");
     }
     offset[i] = m(i, 0);
     scale[i] = inverse ? 1.0 / m(i, 1) : m(i, 1);
@@ -279,22 +277,22 @@ ModelFile ReadNnsysid(const std::filesystem::path& w1_file, const std::filesyste
   const Eigen::MatrixXd w2 = ReadMatrix(w2_file, "nnsysid_w2");
   if (w1.cols() != inputs + 1) {
     throw DataError("nnsysid_w1 '" + w1_file.string() + "' has " + std::to_string(w1.cols()) +
-                    " columns; " + std::to_string(inputs) +
-                    " inputs and the bias make " + std::to_string(inputs + 1) + ".");
+                    " columns; " + std::to_string(inputs) + " inputs and the bias make " +
+                    std::to_string(inputs + 1) + ".");
   }
   if (w2.rows() != outputs || w2.cols() != w1.rows() + 1) {
     throw DataError("nnsysid_w2 '" + w2_file.string() + "' is " + std::to_string(w2.rows()) +
                     " x " + std::to_string(w2.cols()) + "; " + std::to_string(outputs) +
-                    " outputs of " + std::to_string(w1.rows()) + " hidden neurons and the bias "
-                    "make " + std::to_string(outputs) + " x " + std::to_string(w1.rows() + 1) +
-                    ".");
+                    " outputs of " + std::to_string(w1.rows()) +
+                    " hidden neurons and the bias "
+                    "make " +
+                    std::to_string(outputs) + " x " + std::to_string(w1.rows() + 1) + ".");
   }
   ModelFile f;
   f.network.SetLayers({{w1.leftCols(inputs), w1.col(inputs), Activation::kTanh},
                        {w2.leftCols(w1.rows()), w2.col(w1.rows()), Activation::kIdentity}});
   ReadScale(input_scale, "nnsysid_input_scale", inputs, f.input_offset, f.input_scale, true);
-  ReadScale(output_scale, "nnsysid_output_scale", outputs, f.output_offset, f.output_scale,
-            false);
+  ReadScale(output_scale, "nnsysid_output_scale", outputs, f.output_offset, f.output_scale, false);
   return f;
 }
 

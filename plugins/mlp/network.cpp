@@ -59,12 +59,12 @@ Network::Network(int inputs, const std::vector<int>& hidden, int outputs,
   int width = inputs;
   for (const int h : hidden) {
     FDI_DEMAND(h > 0, "hidden layers have neurons");
-    layers.push_back({Eigen::MatrixXd::Zero(h, width), Eigen::VectorXd::Zero(h),
-                      hidden_activation});
+    layers.push_back(
+        {Eigen::MatrixXd::Zero(h, width), Eigen::VectorXd::Zero(h), hidden_activation});
     width = h;
   }
-  layers.push_back(
-      {Eigen::MatrixXd::Zero(outputs, width), Eigen::VectorXd::Zero(outputs), Activation::kIdentity});
+  layers.push_back({Eigen::MatrixXd::Zero(outputs, width), Eigen::VectorXd::Zero(outputs),
+                    Activation::kIdentity});
   SetLayers(std::move(layers));
 }
 

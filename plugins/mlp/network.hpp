@@ -71,7 +71,7 @@ class Network {
   std::vector<Eigen::MatrixXd> activations_;  // Forward: a_0 = x, ..., a_L = outputs
   mutable std::vector<Eigen::MatrixXd> deltas_;
   mutable std::vector<Eigen::VectorXd> sample_;  // Predict: one vector per layer output
-  std::vector<Eigen::VectorXd> sample_delta_;     // SampleStep: one vector per layer
+  std::vector<Eigen::VectorXd> sample_delta_;    // SampleStep: one vector per layer
 };
 
 }  // namespace fdi::mlp

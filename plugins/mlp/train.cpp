@@ -49,10 +49,10 @@ double RawMse(const Eigen::Ref<const Eigen::MatrixXd>& error, const Eigen::Vecto
 
 double WhitenessShare(const Eigen::Ref<const Eigen::VectorXd>& residual, int lags) {
   const Eigen::Index n = residual.size();
-  if (lags < 1 || n <= lags) return 0.0;
+  if (lags < 1 || n <= lags) return std::nan("");  // too few samples to tell
   const Eigen::VectorXd e = residual.array() - residual.mean();
   const double r0 = e.squaredNorm();
-  if (!(r0 > 0.0)) return 0.0;
+  if (!(r0 > 0.0)) return std::nan("");  // a constant residual
   const double bound = 1.96 / std::sqrt(static_cast<double>(n));
   int inside = 0;
   for (int k = 1; k <= lags; ++k) {

@@ -79,7 +79,8 @@ TrainResult Train(Network& network, const TrainData& data, const TrainOptions& o
 double RawMse(const Eigen::Ref<const Eigen::MatrixXd>& error, const Eigen::VectorXd& output_scale);
 
 /// The whiteness test of PAPER.md footnote 2: the share of lags 1..lags whose normalised
-/// autocorrelation of `residual` lies within +-1.96 / sqrt(N) (about 0.95 for white noise).
+/// autocorrelation of `residual` lies within +-1.96 / sqrt(N) (about 0.95 for white noise);
+/// NaN when there are not more samples than lags or the residual is constant.
 double WhitenessShare(const Eigen::Ref<const Eigen::VectorXd>& residual, int lags);
 
 }  // namespace fdi::mlp
