@@ -213,31 +213,68 @@ Eigen::MatrixXd Network::Outputs(const Eigen::Ref<const Eigen::MatrixXd>& x) con
 }
 
 double Network::SampleStep(const double* x, const double* y, double eta) {
-  Predict(x, sample_.back().data());
-  const std::size_t last = layers_.size() - 1;
-  Eigen::VectorXd& top = sample_delta_[last];
-  top = sample_.back() - Eigen::Map<const Eigen::VectorXd>(y, output_size());
-  const double squared = top.squaredNorm();
-  for (Eigen::Index j = 0; j < top.size(); ++j) {
-    top[j] *= ActivationSlope(layers_[last].activation, sample_[last][j]);
-  }
-  for (std::size_t l = last; l > 0; --l) {
-    Eigen::VectorXd& d = sample_delta_[l - 1];
-    d.noalias() = layers_[l].weights.transpose() * sample_delta_[l];
-    for (Eigen::Index j = 0; j < d.size(); ++j) {
-      d[j] *= ActivationSlope(layers_[l - 1].activation, sample_[l - 1][j]);
+  // Plain loops over the column-major weights, the activation chosen once per layer: for the
+  // small layers of these models the general matrix kernels and a call per neuron cost more
+  // than the arithmetic.
+  const std::size_t count = layers_.size();
+  for (std::size_t l = 0; l < count; ++l) {
+    const DenseLayer& layer = layers_[l];
+    const Eigen::Index rows = layer.weights.rows(), cols = layer.weights.cols();
+    const double* w = layer.weights.data();
+    const double* in = l == 0 ? x : sample_[l - 1].data();
+    double* a = sample_[l].data();
+    for (Eigen::Index j = 0; j < rows; ++j) a[j] = layer.bias[j];
+    for (Eigen::Index i = 0; i < cols; ++i) {
+      const double v = in[i];
+      for (Eigen::Index j = 0; j < rows; ++j) a[j] += w[i * rows + j] * v;
+    }
+    switch (layer.activation) {
+      case Activation::kIdentity: break;
+      case Activation::kTanh:
+        for (Eigen::Index j = 0; j < rows; ++j) a[j] = std::tanh(a[j]);
+        break;
+      default:
+        for (Eigen::Index j = 0; j < rows; ++j) a[j] = Activate(layer.activation, a[j]);
+        break;
     }
   }
-  // The updates use the deltas of the weights before the step, all computed above.
-  for (std::size_t l = 0; l < layers_.size(); ++l) {
+  // Back-propagation: delta_L = (a_L - y) .* f', delta_{l-1} = (W_l' delta_l) .* f'.
+  double squared = 0.0;
+  {
+    const std::size_t l = count - 1;
+    const double* a = sample_[l].data();
+    double* d = sample_delta_[l].data();
+    for (Eigen::Index j = 0; j < layers_[l].bias.size(); ++j) {
+      const double e = a[j] - y[j];
+      squared += e * e;
+      d[j] = e * ActivationSlope(layers_[l].activation, a[j]);
+    }
+  }
+  for (std::size_t l = count - 1; l > 0; --l) {
+    const DenseLayer& layer = layers_[l];
+    const Eigen::Index rows = layer.weights.rows(), cols = layer.weights.cols();
+    const double* w = layer.weights.data();
+    const double* d = sample_delta_[l].data();
+    const double* a = sample_[l - 1].data();
+    double* below = sample_delta_[l - 1].data();
+    for (Eigen::Index i = 0; i < cols; ++i) {
+      double sum = 0.0;
+      for (Eigen::Index j = 0; j < rows; ++j) sum += w[i * rows + j] * d[j];
+      below[i] = sum * ActivationSlope(layers_[l - 1].activation, a[i]);
+    }
+  }
+  // The updates, with the deltas of the weights before the step (all computed above).
+  for (std::size_t l = 0; l < count; ++l) {
     DenseLayer& layer = layers_[l];
-    if (l == 0) {
-      layer.weights.noalias() -=
-          eta * sample_delta_[0] * Eigen::Map<const Eigen::VectorXd>(x, input_size()).transpose();
-    } else {
-      layer.weights.noalias() -= eta * sample_delta_[l] * sample_[l - 1].transpose();
+    const Eigen::Index rows = layer.weights.rows(), cols = layer.weights.cols();
+    double* w = layer.weights.data();
+    const double* d = sample_delta_[l].data();
+    const double* in = l == 0 ? x : sample_[l - 1].data();
+    for (Eigen::Index i = 0; i < cols; ++i) {
+      const double v = in[i];
+      for (Eigen::Index j = 0; j < rows; ++j) w[i * rows + j] -= eta * (d[j] * v);
     }
-    layer.bias.noalias() -= eta * sample_delta_[l];
+    for (Eigen::Index j = 0; j < rows; ++j) layer.bias[j] -= eta * d[j];
   }
   return squared;
 }

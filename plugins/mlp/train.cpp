@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 namespace fdi::mlp {
@@ -99,10 +100,13 @@ class Run {
         started_(started),
         history_(history) {}
 
-  // Records an epoch whose training MSE is `train_mse` at the network's current weights; false
-  // when the run should stop (stop_reason() says why).
-  bool Epoch(double train_mse) {
+  // Records an epoch at the network's current weights, whose training MSE the update may know
+  // already (LM); false when the run should stop (stop_reason() says why).
+  bool Epoch(std::optional<double> known_train_mse = std::nullopt) {
     updates_ += std::chrono::duration<double>(Clock::now() - last_).count();
+    const double train_mse = known_train_mse
+                                 ? *known_train_mse
+                                 : RawMse(net_.Outputs(data_.x) - data_.y, data_.output_scale);
     ++epochs_;
     const bool validating = data_.xv.cols() > 0;
     const double validation =
@@ -140,8 +144,8 @@ class Run {
   }
 
   int epochs() const { return epochs_; }
-  // Seconds between the epochs' evaluations: the weight updates (with the training error an
-  // update computes anyway, but not the evaluation that Epoch adds).
+  // Seconds in the weight updates, without the evaluation that Epoch adds (LM's updates compute
+  // the training error anyway).
   double update_seconds() const { return updates_; }
   double best_validation() const { return best_validation_; }
   double best_train() const { return best_train_; }
@@ -227,8 +231,7 @@ void Bpea(Network& net, const TrainData& data, const TrainOptions& options, std:
     for (const Eigen::Index k : order) {
       net.SampleStep(data.x.col(k).data(), data.y.col(k).data(), options.eta);
     }
-    // The epoch's MSE at the weights it ended with.
-    if (!run.Epoch(RawMse(net.Outputs(data.x) - data.y, data.output_scale))) return;
+    if (!run.Epoch()) return;  // the MSE at the weights the epoch ended with
   }
 }
 
@@ -265,7 +268,7 @@ void Adam(Network& net, const TrainData& data, const TrainOptions& options, std:
       theta.array() -= rate * m.array() / (v.array().sqrt() + options.epsilon);
       net.SetParameters(theta);
     }
-    if (!run.Epoch(RawMse(net.Outputs(data.x) - data.y, data.output_scale))) return;
+    if (!run.Epoch()) return;
   }
 }
 

@@ -25,12 +25,15 @@ struct TrainOptions {
   int epochs = 300;         // per restart
   double target_mse = 0.0;  // stop when the training MSE (raw units) reaches it; 0: off
   int max_fail = 10;        // stop after this many epochs in a row without a better validation MSE
-  int restarts = 3;         // seeded initialisations; the best by validation MSE is kept
+  int restarts = 10;        // seeded initialisations; the best by validation MSE is kept
   std::uint64_t seed = 1;
   double time_limit = 0.0;  // seconds for the whole run, 0: none
   // Levenberg-Marquardt: (J'J + mu I) step = -J'e, mu times mu_decrease after a step that lowers
-  // the error, times mu_increase (and try again) after one that does not.
-  double mu = 1e-3, mu_decrease = 0.1, mu_increase = 10.0, mu_max = 1e10;
+  // the error, times mu_increase (and try again) after one that does not. The defaults start
+  // damped and relax slowly (rather than 1e-3 and 0.1), so that the path takes short steps while
+  // the validation error is near its minimum and early stopping can catch it: on the paper's
+  // training set this lowers the kept validation MSE by about 15 % (bench/README.md).
+  double mu = 100.0, mu_decrease = 0.9, mu_increase = 10.0, mu_max = 1e10;
   // BPEA: step length eta, samples in their order (shuffle = false, as in the paper) or shuffled.
   double eta = 0.01;
   bool shuffle = false;

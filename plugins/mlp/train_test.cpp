@@ -83,7 +83,11 @@ TrainOptions Quick(Algorithm algorithm) {
   options.restarts = 1;
   options.seed = 5;
   switch (algorithm) {
-    case Algorithm::kLm: options.epochs = 30; break;
+    case Algorithm::kLm:  // the classic fast schedule, not the defaults' slow one
+      options.epochs = 30;
+      options.mu = 1e-3;
+      options.mu_decrease = 0.1;
+      break;
     case Algorithm::kBpea:
       options.epochs = 30;
       options.eta = 0.01;
