@@ -1,2 +1,4 @@
+add_subdirectory(adaptive_cusum)
 add_subdirectory(fixed_threshold)
+add_subdirectory(lemma1_threshold)
 add_subdirectory(two_sided_cusum)

@@ -21,7 +21,8 @@ set_target_properties(fdi_test_plugin_no_symbol PROPERTIES PREFIX "lib" OUTPUT_N
 set(FDI_TEST_PLUGINS fdi_test_plugin_thrower fdi_test_plugin_bad_abi fdi_test_plugin_misnamed
     fdi_test_plugin_bad_fingerprint fdi_test_plugin_no_symbol)
 set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_difference
-    fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum)
+    fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum fdi_plugin_mlp fdi_plugin_lemma1_threshold
+    fdi_plugin_adaptive_cusum)
 
 add_executable(fdi_loader_test loader_test.cpp)
 target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
@@ -37,6 +38,15 @@ target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main 
   fdi_two_sided_cusum_builtin)
 target_include_directories(fdi_chain_test PRIVATE support)
 gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
+
+# The paper's chain (examples/ship/paper.ini) trained and run on a shortened test scenario.
+add_executable(fdi_paper_chain_test paper_chain_test.cpp)
+target_link_libraries(fdi_paper_chain_test PRIVATE fdi GTest::gtest_main fdi_dev_flags
+  fdi_ship_propulsion_builtin fdi_mlp_builtin fdi_difference_builtin fdi_lemma1_threshold_builtin
+  fdi_adaptive_cusum_builtin)
+target_include_directories(fdi_paper_chain_test PRIVATE support)
+target_compile_definitions(fdi_paper_chain_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(fdi_paper_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 add_executable(fdi_cli_test cli_test.cpp)
 target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)

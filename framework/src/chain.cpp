@@ -105,6 +105,42 @@ struct Tap {
   int delay;
 };
 
+// A model that exposes a network view promises that the view computes what Predict does: check
+// at the input centre and at one scale step either side of it, channel by channel in turn.
+void CheckNetworkView(Model& model, const NetworkView& view) {
+  view.Check();
+  const auto n = static_cast<std::size_t>(view.input_size());
+  if (n != model.inputs().size() ||
+      static_cast<std::size_t>(view.output_size()) != model.outputs().size()) {
+    throw DataError(Describe(model) + ": its network view has " + std::to_string(n) +
+                    " inputs and " + std::to_string(view.output_size()) +
+                    " outputs; the model has " + std::to_string(model.inputs().size()) + " and " +
+                    std::to_string(model.outputs().size()) + ".");
+  }
+  std::vector<double> x(n), y(model.outputs().size());
+  for (int probe = 0; probe < 3; ++probe) {
+    Eigen::VectorXd xv(static_cast<Eigen::Index>(n));
+    for (std::size_t c = 0; c < n; ++c) {
+      const auto i = static_cast<Eigen::Index>(c);
+      const double step = view.input_scale[i] != 0.0 ? 1.0 / view.input_scale[i] : 1.0;
+      const double sign = probe == 0 ? 0.0 : ((c + static_cast<std::size_t>(probe)) % 2 ? 1 : -1);
+      x[c] = xv[i] = view.input_offset[i] + sign * step;
+    }
+    model.Predict(x, y);
+    const Eigen::VectorXd expected = view.Evaluate(xv);
+    for (std::size_t o = 0; o < y.size(); ++o) {
+      const double e = expected[static_cast<Eigen::Index>(o)];
+      if (!(std::abs(y[o] - e) <= 1e-9 * (1.0 + std::abs(e)))) {
+        throw DataError(Describe(model) + ": its network view gives " + parse::Format(e) +
+                        " for output '" + model.outputs()[o].name + "' where the model predicts " +
+                        parse::Format(y[o]) + "; a stage bounding the network would bound " +
+                        "something else, so the chain refuses to run.");
+      }
+    }
+  }
+  model.Reset();
+}
+
 }  // namespace
 
 // A stage in run order, with the plugin that made it.
@@ -355,6 +391,21 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
       slot.in.assign(slot.stage->inputs().size(), 0.0);
       unordered.push_back(std::move(slot));
     }
+  }
+
+  // Stages that read a model's inputs get them now, before the graph is ordered.
+  for (auto& slot : unordered) {
+    const std::string& of = slot.stage->network_inputs_of();
+    if (of.empty()) continue;
+    const auto model = std::find_if(unordered.begin(), unordered.end(), [&](const Slot& o) {
+      return o.stage->section() == of && o.stage->role() == Role::kModel;
+    });
+    if (model == unordered.end()) {
+      throw ConfigError(Describe(*slot.stage) + " reads the inputs of [" + of +
+                        "], which is not a [model.NAME] section of this config.");
+    }
+    slot.stage->AttachNetworkInputs(model->stage->inputs());
+    slot.in.assign(slot.stage->inputs().size(), 0.0);
   }
 
   // Order the stages so each runs after the writers of the channels it reads (Kahn's
@@ -751,6 +802,7 @@ void Chain::Ready() {
           throw ConfigError(Describe(*slot.stage) + " consumes the network of " +
                             Describe(*other.stage) + ", which does not expose one.");
         }
+        CheckNetworkView(static_cast<Model&>(*other.stage), *view);
         slot.stage->BindNetwork(link, *view);
       }
     }
@@ -795,6 +847,25 @@ void Chain::Impl::Calibrate() {
         is_ready[s] = inputs_ready && !needs;
         observe[s] = inputs_ready && needs;
       }
+      // The held-out rows, for stages that observe only those: the last
+      // floor(fraction * (n - warm-up)) samples, a subset of what each model held out in
+      // Assemble (all rows when nothing is held out).
+      std::int64_t held_out_from = 0;
+      const bool held_out = std::any_of(slots.begin(), slots.end(), [](const Slot& s) {
+        return s.stage->needs_calibration() && s.stage->calibrates_on_held_out();
+      });
+      if (held_out) {
+        std::int64_t n = source.expected_samples();
+        if (n < 0) {
+          source.Start(seed + i);
+          std::vector<double> sample(source.outputs().size());
+          for (n = 0; source.Step(sample);) ++n;
+        }
+        const double fraction = train_params.GetDouble("validation_fraction");
+        const auto n_valid = static_cast<std::int64_t>(
+            std::floor(fraction * static_cast<double>(std::max<std::int64_t>(n - w.warmup, 0))));
+        held_out_from = n_valid > 0 ? n - n_valid : 0;
+      }
       source.Start(seed + i);
       for (auto& slot : slots) slot.stage->Reset();
       const std::span<double> plant_out(w.bus.data() + w.plant_begin,
@@ -807,7 +878,9 @@ void Chain::Impl::Calibrate() {
           Slot& slot = slots[s];
           w.Gather(s, k, slot.in);
           if (observe[s]) {
-            if (k >= w.warmup) slot.stage->ObserveCalibration(slot.in);
+            if (k >= w.warmup && (k >= held_out_from || !slot.stage->calibrates_on_held_out())) {
+              slot.stage->ObserveCalibration(slot.in);
+            }
             continue;
           }
           const std::span<double> out(w.bus.data() + w.out_begin[s], slot.stage->outputs().size());

@@ -16,16 +16,6 @@ const char* ActivationName(Activation activation) {
   return "?";
 }
 
-double Activate(Activation activation, double x) {
-  switch (activation) {
-    case Activation::kIdentity: return x;
-    case Activation::kTanh: return std::tanh(x);
-    case Activation::kLogistic: return 1.0 / (1.0 + std::exp(-x));
-    case Activation::kRelu: return x > 0.0 ? x : 0.0;
-  }
-  return x;
-}
-
 void NetworkView::Check() const {
   const auto fail = [](const std::string& why) { throw Error("Network view: " + why + "."); };
   if (layers.empty()) fail("it has no layers");

@@ -42,8 +42,19 @@ int Stage::DeclareOutput(std::string name, ChannelKind kind, double noise_std) {
   return static_cast<int>(outputs_.size()) - 1;
 }
 
-void Stage::DeclareNetwork(std::string model_section) {
+void Stage::DeclareNetwork(std::string model_section, bool read_inputs) {
+  if (read_inputs) {
+    FDI_DEMAND(network_inputs_of_.empty(), "a stage reads the inputs of one network at most");
+    network_inputs_of_ = model_section;
+  }
   network_links_.push_back(std::move(model_section));
+}
+
+void Stage::AttachNetworkInputs(const std::vector<ChannelRef>& model_inputs) {
+  FDI_DEMAND(!network_inputs_of_.empty() && network_inputs_begin_ < 0,
+             "network inputs are attached once, to a stage that declared them");
+  network_inputs_begin_ = static_cast<int>(inputs_.size());
+  inputs_.insert(inputs_.end(), model_inputs.begin(), model_inputs.end());
 }
 
 void Stage::CheckSpans(std::size_t in, std::size_t out) const {

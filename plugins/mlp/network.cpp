@@ -1,5 +1,6 @@
 #include "network.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -280,19 +281,25 @@ double Network::SampleStep(const double* x, const double* y, double eta) {
 }
 
 void Network::Predict(const double* x, double* y) const {
-  const Eigen::Map<const Eigen::VectorXd> in(x, input_size());
+  // Plain loops: at the sizes of eq. (7) (a few inputs, tens of neurons) a general
+  // matrix-vector product costs more in dispatch than in arithmetic.
+  const double* z = x;
+  Eigen::Index width = input_size();
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const DenseLayer& layer = layers_[l];
     Eigen::VectorXd& a = sample_[l];
-    if (l == 0) {
-      a.noalias() = layer.weights * in;
-    } else {
-      a.noalias() = layer.weights * sample_[l - 1];
+    const Eigen::Index rows = layer.weights.rows();
+    for (Eigen::Index j = 0; j < rows; ++j) a[j] = layer.bias[j];
+    for (Eigen::Index i = 0; i < width; ++i) {
+      const double zi = z[i];
+      const double* column = layer.weights.data() + i * rows;
+      for (Eigen::Index j = 0; j < rows; ++j) a[j] += column[j] * zi;
     }
-    a += layer.bias;
-    for (Eigen::Index j = 0; j < a.size(); ++j) a[j] = Activate(layer.activation, a[j]);
+    for (Eigen::Index j = 0; j < rows; ++j) a[j] = Activate(layer.activation, a[j]);
+    z = a.data();
+    width = rows;
   }
-  Eigen::Map<Eigen::VectorXd>(y, output_size()) = sample_.back();
+  std::copy(z, z + output_size(), y);
 }
 
 }  // namespace fdi::mlp

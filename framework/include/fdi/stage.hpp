@@ -40,6 +40,11 @@ class FDI_EXPORT Stage {
   const std::vector<ChannelDecl>& outputs() const { return outputs_; }
   /// Sections of models whose network view this stage consumes (see DeclareNetwork).
   const std::vector<std::string>& network_links() const { return network_links_; }
+  /// The model section whose inputs this stage reads too ("" when none; see DeclareNetwork).
+  const std::string& network_inputs_of() const { return network_inputs_of_; }
+  /// Called by the chain when it builds: appends the inputs of the model `network_inputs_of()`
+  /// names to this stage's inputs, after the stage's own.
+  void AttachNetworkInputs(const std::vector<ChannelRef>& model_inputs);
 
   /// Called once by the chain before the first sample, with the chain's sample period [s].
   void Prepare(double sample_period);
@@ -59,6 +64,9 @@ class FDI_EXPORT Stage {
   void FinishCalibration();
   /// What calibration found, for the summary (empty when the stage does not calibrate).
   nlohmann::json calibration() const;
+  /// True when the stage wants only the held-out (validation) rows of the fault-free data
+  /// observed, as figures of a model's error must be; the stage still runs on every row.
+  bool calibrates_on_held_out() const { return DoCalibratesOnHeldOut(); }
 
  protected:
   Stage(Role role, const Params& params);
@@ -68,8 +76,12 @@ class FDI_EXPORT Stage {
   /// Declares an output channel; returns its index in the output span.
   int DeclareOutput(std::string name, ChannelKind kind = ChannelKind::kDerived,
                     double noise_std = 0.0);
-  /// Declares that this stage consumes the network view of the model in `model_section`.
-  void DeclareNetwork(std::string model_section);
+  /// Declares that this stage consumes the network view of the model in `model_section`. With
+  /// `read_inputs`, the chain also feeds the stage that model's input channels (delays
+  /// included), after the stage's own declared inputs; at most one network per stage may.
+  void DeclareNetwork(std::string model_section, bool read_inputs = false);
+  /// Where the model's inputs start in the input span (-1 until the chain attached them).
+  int network_inputs_begin() const { return network_inputs_begin_; }
 
   /// Checks the spans the chain hands over against the declarations.
   void CheckSpans(std::size_t in, std::size_t out) const;
@@ -82,6 +94,7 @@ class FDI_EXPORT Stage {
   virtual void DoObserveCalibration(std::span<const double> /*in*/) {}
   virtual void DoFinishCalibration() {}
   virtual nlohmann::json DoCalibration() const { return {}; }
+  virtual bool DoCalibratesOnHeldOut() const { return false; }
 
   Role role_;
   std::string section_;
@@ -89,6 +102,8 @@ class FDI_EXPORT Stage {
   std::vector<ChannelRef> inputs_;
   std::vector<ChannelDecl> outputs_;
   std::vector<std::string> network_links_;
+  std::string network_inputs_of_;
+  int network_inputs_begin_ = -1;
   double sample_period_ = 0.0;
   bool calibration_finished_ = false;
 };

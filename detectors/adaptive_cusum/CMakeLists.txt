@@ -1,0 +1,2 @@
+fdi_add_plugin(adaptive_cusum SOURCES adaptive_cusum.cpp)
+fdi_add_plugin_test(adaptive_cusum SOURCES adaptive_cusum_test.cpp)

@@ -1,0 +1,2 @@
+fdi_add_plugin(lemma1_threshold SOURCES lemma1_threshold.cpp bounds.cpp)
+fdi_add_plugin_test(lemma1_threshold SOURCES lemma1_threshold_test.cpp bounds_test.cpp)

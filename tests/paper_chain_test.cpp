@@ -1,0 +1,144 @@
+// The paper's chain end to end (examples/ship/paper.ini: ship plant, MLP, windowed residual,
+// Lemma-1 threshold, adaptive CUSUM gate, decision) on a shortened test scenario: the network is
+// trained on the two training scenarios of examples/ship, then a 3600 s run with a shaft speed
+// sensor fault and an engine gain fault checks the outcome the README reports. Alongside, the
+// two claims the README makes about the other Lemma-1 methods: the printed box bound misses the
+// gain fault, and the exact range without a margin raises false alarms.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/loader.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kShip = fs::path(FDI_SOURCE_DIR) / "examples" / "ship";
+
+// paper_test.ini in half the time: steady at lever 0.9 for the sensor fault, a step down and up,
+// the gain fault at lever 0.85 as in the paper's run.
+constexpr const char* kShortScenario = R"(
+[scenario]
+duration = 3600
+sample_period = 1.0
+seed = 1
+mode = combinator
+initial_lever = 0.7
+lever = 600:0.9, 1600:0.6, 2300:0.85
+fault = shaft_speed_high 1000 500 0.25
+fault = engine_gain 2900 500 -0.20
+)";
+
+// paper.ini with the model file and the plant's scenario in `dir`, and one line of it replaced.
+std::string PaperConfig(const testing::TempDir& dir, const std::string& line = "",
+                        const std::string& by = "") {
+  std::string text = testing::ReadText(kShip / "paper.ini");
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    if (at == std::string::npos) throw std::runtime_error("paper.ini has no '" + from + "'");
+    text.replace(at, from.size(), to);
+  };
+  replace("file = models/speed_mlp.json", "file = " + (dir / "speed_mlp.json").string());
+  replace("[plant]\nplugin = ship_propulsion\nscenario = paper_test.ini",
+          "[plant]\nplugin = ship_propulsion\nscenario = " + (dir / "short.ini").string());
+  if (!line.empty()) replace(line + "\n", by + "\n");
+  return text;
+}
+
+std::unique_ptr<Chain> Build(const std::string& text) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  return Chain::Build(Config::FromText(text, "paper.ini", kShip), loader);
+}
+
+class PaperChain : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir;
+    testing::WriteText(*dir_ / "short.ini", kShortScenario);
+    auto chain = Build(PaperConfig(*dir_));
+    std::ostringstream log;
+    chain->Train(log);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static const EpisodeResult* Episode(const MetricsSummary& m, const std::string& fault) {
+    for (const auto& e : m.episodes) {
+      if (e.fault == fault) return &e;
+    }
+    return nullptr;
+  }
+  static testing::TempDir* dir_;
+};
+testing::TempDir* PaperChain::dir_ = nullptr;
+
+TEST_F(PaperChain, DetectsTheGainFaultAndNothingElse) {
+  auto chain = Build(PaperConfig(*dir_));
+  const MetricsSummary m = chain->Run(1).metrics;
+  ASSERT_EQ(m.episodes.size(), 2u);
+  const EpisodeResult* gain = Episode(m, "engine_gain");
+  const EpisodeResult* sensor = Episode(m, "shaft_speed_high");
+  ASSERT_NE(gain, nullptr);
+  ASSERT_NE(sensor, nullptr);
+  EXPECT_TRUE(gain->detected);
+  EXPECT_LE(gain->delay_s, 150.0);
+  EXPECT_EQ(gain->isolated_as, "engine_gain");
+  EXPECT_FALSE(sensor->detected);
+  EXPECT_EQ(m.false_alarms, 0);
+  // The gate suspends the test during the lever steps and the fault transients, not for long.
+  EXPECT_GT(m.blind_time_s, 0.0);
+  EXPECT_LT(m.blind_time_s, 0.15 * m.duration_s);
+}
+
+TEST_F(PaperChain, TheSameHoldsForOtherNoiseSeeds) {
+  auto chain = Build(PaperConfig(*dir_));
+  for (const std::uint64_t seed : {2u, 3u, 4u}) {
+    const MetricsSummary m = chain->Run(seed).metrics;
+    const EpisodeResult* gain = Episode(m, "engine_gain");
+    ASSERT_NE(gain, nullptr);
+    EXPECT_TRUE(gain->detected) << "seed " << seed;
+    EXPECT_LE(gain->delay_s, 150.0) << "seed " << seed;
+    EXPECT_FALSE(Episode(m, "shaft_speed_high")->detected) << "seed " << seed;
+    EXPECT_EQ(m.false_alarms, 0) << "seed " << seed;
+  }
+}
+
+TEST_F(PaperChain, TheBoxBoundAsPrintedMissesTheGainFault) {
+  auto chain = Build(PaperConfig(*dir_, "method = exact", "method = box"));
+  const MetricsSummary m = chain->Run(1).metrics;
+  EXPECT_FALSE(Episode(m, "engine_gain")->detected);
+  EXPECT_EQ(m.alarms, 0);
+}
+
+TEST_F(PaperChain, TheExactRangeWithoutMarginRaisesFalseAlarms) {
+  auto chain = Build(PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0"));
+  const MetricsSummary m = chain->Run(1).metrics;
+  EXPECT_GT(m.false_alarms, 0);
+}
+
+TEST_F(PaperChain, SameSeedSameResult) {
+  auto a = Build(PaperConfig(*dir_));
+  auto b = Build(PaperConfig(*dir_));
+  const MetricsSummary ma = a->Run(7).metrics;
+  const MetricsSummary mb = b->Run(7).metrics;
+  ASSERT_EQ(ma.episodes.size(), mb.episodes.size());
+  for (std::size_t i = 0; i < ma.episodes.size(); ++i) {
+    EXPECT_EQ(ma.episodes[i].detected, mb.episodes[i].detected);
+    EXPECT_EQ(ma.episodes[i].delay_s, mb.episodes[i].delay_s);
+  }
+  EXPECT_EQ(ma.blind_time_s, mb.blind_time_s);
+  EXPECT_EQ(ma.alarms, mb.alarms);
+}
+
+}  // namespace
+}  // namespace fdi
