@@ -122,7 +122,15 @@ TEST(Cli, TrainRunAndSetOnTheShippedExample) {
                         "'windw'; did you mean 'window'?"));
   const Result bench = Fdi("bench " + example + " " + model + " --seeds 1-2");
   EXPECT_EQ(bench.status, 0) << bench.output;
-  EXPECT_THAT(bench.output, HasSubstr("| chain | 2 | 2 | 2 | 1 |"));
+  EXPECT_THAT(bench.output, HasSubstr("| chain | bias | 2 | 2 | 2 | 1 |"));
+  const Result variants =
+      Fdi("bench " + example + " " + model + " --seeds 1-2 --variant wide:threshold.y.k=1e6");
+  EXPECT_EQ(variants.status, 0) << variants.output;
+  EXPECT_THAT(variants.output, HasSubstr("| chain | bias | 2 | 2 | 2 | 1 |"));
+  EXPECT_THAT(variants.output, HasSubstr("| chain/wide | bias | 2 | 2 |"));
+  const Result bad_variant = Fdi("bench " + example + " " + model + " --variant wide");
+  EXPECT_EQ(bad_variant.status, 2);
+  EXPECT_THAT(bad_variant.output, HasSubstr("--variant 'wide': expected NAME:SECTION.KEY=VALUE"));
 }
 
 TEST(Cli, SimulateWritesThePlantChannels) {

@@ -2,8 +2,8 @@
 // Lemma-1 threshold, adaptive CUSUM gate, decision) on a shortened test scenario: the network is
 // trained on the two training scenarios of examples/ship, then a 3600 s run with a shaft speed
 // sensor fault and an engine gain fault checks the outcome the README reports. Alongside, the
-// two claims the README makes about the other Lemma-1 methods: the printed box bound misses the
-// gain fault, and the exact range without a margin raises false alarms.
+// claims the README makes about the other Lemma-1 methods: the box bound with the margin misses
+// the gain fault, and without a margin both box and exact raise false alarms.
 
 #include <gtest/gtest.h>
 
@@ -47,7 +47,7 @@ std::string PaperConfig(const testing::TempDir& dir, const std::string& line = "
     if (at == std::string::npos) throw std::runtime_error("paper.ini has no '" + from + "'");
     text.replace(at, from.size(), to);
   };
-  replace("file = models/speed_mlp.json", "file = " + (dir / "speed_mlp.json").string());
+  replace("file = models/paper_speed_mlp.json", "file = " + (dir / "speed_mlp.json").string());
   replace("[plant]\nplugin = ship_propulsion\nscenario = paper_test.ini",
           "[plant]\nplugin = ship_propulsion\nscenario = " + (dir / "short.ini").string());
   if (!line.empty()) replace(line + "\n", by + "\n");
@@ -113,17 +113,23 @@ TEST_F(PaperChain, TheSameHoldsForOtherNoiseSeeds) {
   }
 }
 
-TEST_F(PaperChain, TheBoxBoundAsPrintedMissesTheGainFault) {
+TEST_F(PaperChain, TheBoxBoundWithTheMarginMissesTheGainFault) {
   auto chain = Build(PaperConfig(*dir_, "method = exact", "method = box"));
   const MetricsSummary m = chain->Run(1).metrics;
   EXPECT_FALSE(Episode(m, "engine_gain")->detected);
   EXPECT_EQ(m.alarms, 0);
 }
 
-TEST_F(PaperChain, TheExactRangeWithoutMarginRaisesFalseAlarms) {
-  auto chain = Build(PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0"));
-  const MetricsSummary m = chain->Run(1).metrics;
-  EXPECT_GT(m.false_alarms, 0);
+TEST_F(PaperChain, WithoutMarginBothBoundsRaiseFalseAlarms) {
+  auto exact = Build(PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0"));
+  EXPECT_GT(exact->Run(1).metrics.false_alarms, 0);
+  std::string box_text = PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0");
+  box_text.replace(box_text.find("method = exact"), 14, "method = box");
+  std::int64_t false_alarms = 0;
+  auto box = Build(box_text);
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u})
+    false_alarms += box->Run(seed).metrics.false_alarms;
+  EXPECT_GT(false_alarms, 0);
 }
 
 TEST_F(PaperChain, SameSeedSameResult) {

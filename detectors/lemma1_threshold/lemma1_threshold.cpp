@@ -191,6 +191,8 @@ class Lemma1Threshold final : public Threshold {
     std::fill(ring_.begin(), ring_.end(), 0.0);
     std::fill(sum_.begin(), sum_.end(), 0.0);
     count_ = 0;
+    slot_ = 0;
+    until_next_ = 1;
     observed_since_reset_ = 0;
   }
 
@@ -198,17 +200,18 @@ class Lemma1Threshold final : public Threshold {
     FDI_DEMAND(bounder_.has_value(), "the chain binds the network before running");
     const std::size_t n = sum_.size();
     const auto begin = static_cast<std::size_t>(network_inputs_begin());
-    double* slot = ring_.data() + static_cast<std::size_t>(count_ % window_) * n;
+    double* slot = ring_.data() + static_cast<std::size_t>(slot_) * n;
+    if (++slot_ == window_) slot_ = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const double v = in[begin + i];
       sum_[i] += v - slot[i];
       slot[i] = v;
     }
     ++count_;
-    if (count_ < window_ || (count_ - window_) % hop_ != 0) {
-      if (count_ == 1) out[0] = out[1] = 0.0;
-      return false;
-    }
+    if (count_ == 1) out[0] = out[1] = 0.0;
+    // The first evaluation once the window is full, then every hop samples.
+    if (count_ < window_ || --until_next_ > 0) return false;
+    until_next_ = hop_;
     // Sum afresh so rounding does not accumulate over long runs.
     std::fill(sum_.begin(), sum_.end(), 0.0);
     for (int w = 0; w < window_; ++w) {
@@ -279,6 +282,8 @@ class Lemma1Threshold final : public Threshold {
   // Run state: the last `window` input samples, their sums, the samples seen.
   std::vector<double> ring_, sum_, mean_, radius_;
   std::int64_t count_ = 0;
+  int slot_ = 0;        // where the next sample goes in the ring
+  int until_next_ = 1;  // samples to the next evaluation, once the window is full
   // Calibration.
   RunningStats stats_;
   std::int64_t observed_since_reset_ = 0;

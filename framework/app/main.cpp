@@ -279,14 +279,18 @@ int Bench(const std::vector<std::string>& args) {
   auto options = CommonOptions();
   options.add_options()("seeds", po::value<std::string>()->default_value("1-5"),
                         "seeds to run each chain with: 1-10, or 1,4,9")(
-      "configs", po::value<std::vector<std::string>>(), "chain configs");
+      "variant", po::value<std::vector<std::string>>(),
+      "NAME:KEY=VALUE[;KEY=VALUE...]: also run each config with these overrides, as the row "
+      "CONFIG/NAME (repeatable)")("configs", po::value<std::vector<std::string>>(),
+                                  "chain configs");
   po::positional_options_description positional;
   positional.add("configs", -1);
   const Parsed p = Parse(args, options, positional);
   if (p.help) {
-    PrintHelp("fdi bench CONFIG... [--seeds 1-10]",
-              "Runs each chain once per seed and prints one table of detection rate, median "
-              "delay, false alarms per hour and blind-time share.",
+    PrintHelp("fdi bench CONFIG... [--seeds 1-10] [--variant NAME:KEY=VALUE;...]...",
+              "Runs each chain once per seed, and once per seed for each variant, and prints one "
+              "table of detection rate and median delay per fault type, false alarms per hour "
+              "and blind-time share.",
               options);
     return kOk;
   }
@@ -295,11 +299,35 @@ int Bench(const std::vector<std::string>& args) {
   const auto seeds = ParseSeeds(p.vm["seeds"].as<std::string>());
   const fdi::PluginLoader loader(Strings(p.vm, "plugin-path"));
   std::vector<fdi::BenchRow> rows;
+  // A variant is a name and overrides applied after --set.
+  std::vector<std::pair<std::string, std::vector<std::string>>> variants{{"", {}}};
+  for (const auto& text : Strings(p.vm, "variant")) {
+    const auto colon = text.find(':');
+    std::vector<std::string> overrides;
+    if (colon != std::string::npos) {
+      for (std::size_t begin = colon + 1; begin <= text.size();) {
+        const auto end = std::min(text.find(';', begin), text.size());
+        if (end > begin) overrides.push_back(text.substr(begin, end - begin));
+        begin = end + 1;
+      }
+    }
+    if (colon == 0 || colon == std::string::npos || overrides.empty()) {
+      throw fdi::ConfigError("--variant '" + text +
+                             "': expected NAME:SECTION.KEY=VALUE[;SECTION.KEY=VALUE...].");
+    }
+    variants.emplace_back(text.substr(0, colon), std::move(overrides));
+  }
   for (const auto& file : configs) {
-    const auto chain = fdi::Chain::Build(LoadConfig(p.vm, file), loader);
-    fdi::BenchRow row{fs::path(file).stem().string(), {}};
-    for (const auto seed : seeds) row.runs.push_back(chain->Run(seed));
-    rows.push_back(std::move(row));
+    for (const auto& [name, overrides] : variants) {
+      fdi::Config config = LoadConfig(p.vm, file);
+      for (const auto& assignment : overrides) config.Override(assignment);
+      const auto chain = fdi::Chain::Build(config, loader);
+      // The chain trains nothing here: models load from their files (train the config first).
+      const std::string stem = fs::path(file).stem().string();
+      fdi::BenchRow row{name.empty() ? stem : stem + "/" + name, {}};
+      for (const auto seed : seeds) row.runs.push_back(chain->Run(seed));
+      rows.push_back(std::move(row));
+    }
   }
   fdi::PrintBenchTable(std::cout, rows);
   return kOk;

@@ -193,7 +193,8 @@ struct Wiring {
   std::vector<int> out_begin;                // per slot
   std::vector<std::vector<Tap>> taps;        // per slot
   std::vector<int> history_depth;            // per channel: longest delay read (0 = none)
-  std::vector<std::vector<double>> history;  // per channel: ring of depth + 1 samples
+  std::vector<std::vector<double>> history;  // per channel: ring of >= depth + 1 samples
+  std::vector<std::int64_t> history_mask;    // per channel: ring size - 1 (a power of two)
   std::vector<std::vector<int>> tapped_out;  // per producer (0 = plant, s + 1 = slot s)
   std::vector<int> producer;                 // per channel: -1 plant/t, else slot
   int warmup = 0;
@@ -207,8 +208,7 @@ struct Wiring {
 
   void Push(int producer_index, std::int64_t k) {
     for (const int ch : tapped_out[producer_index]) {
-      auto& ring = history[ch];
-      ring[static_cast<std::size_t>(k % static_cast<std::int64_t>(ring.size()))] = bus[ch];
+      history[ch][static_cast<std::size_t>(k & history_mask[ch])] = bus[ch];
     }
   }
 
@@ -219,9 +219,8 @@ struct Wiring {
       if (tap.delay == 0) {
         in[i] = bus[tap.channel];
       } else {
-        const auto& ring = history[tap.channel];
         const std::int64_t at = std::max<std::int64_t>(k - tap.delay, 0);
-        in[i] = ring[static_cast<std::size_t>(at % static_cast<std::int64_t>(ring.size()))];
+        in[i] = history[tap.channel][static_cast<std::size_t>(at & history_mask[tap.channel])];
       }
     }
   }
@@ -309,10 +308,14 @@ Wiring Chain::Impl::Wire(Plant& p, bool main_plant) const {
     w.taps.push_back(std::move(taps));
   }
   w.history.resize(w.names.size());
+  w.history_mask.assign(w.names.size(), 0);
   w.tapped_out.resize(slots.size() + 1);
   for (std::size_t ch = 0; ch < w.names.size(); ++ch) {
     if (w.history_depth[ch] == 0) continue;
-    w.history[ch].assign(static_cast<std::size_t>(w.history_depth[ch]) + 1, 0.0);
+    // A power of two, so the ring index is a mask, not a division, at every sample.
+    const std::size_t size = std::bit_ceil(static_cast<std::size_t>(w.history_depth[ch]) + 1);
+    w.history[ch].assign(size, 0.0);
+    w.history_mask[ch] = static_cast<std::int64_t>(size) - 1;
     w.tapped_out[static_cast<std::size_t>(w.producer[ch] + 1)].push_back(static_cast<int>(ch));
   }
   w.bus.assign(w.names.size(), 0.0);
@@ -577,6 +580,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   w.bus.assign(w.names.size(), 0.0);
   w.history_depth.resize(w.names.size(), 0);
   w.history.resize(w.names.size());
+  w.history_mask.resize(w.names.size(), 0);
 
   // Each fault's signature is the set of tests that list it; faults with equal signatures share
   // a label ("a|b"). See Impl::Isolate for how an alarm pattern is matched to them.

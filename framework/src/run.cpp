@@ -127,20 +127,19 @@ void PrintDetectionTable(std::ostream& out, const MetricsSummary& m) {
 }
 
 void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
-  out << "| chain | runs | episodes | detected | detection rate | median delay [s] | "
+  out << "| chain | fault | runs | episodes | detected | detection rate | median delay [s] | "
          "false alarms | false alarms / h | blind share | us / sample |\n"
-      << "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+      << "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& row : rows) {
-    std::int64_t episodes = 0, detected = 0, false_alarms = 0, samples = 0;
+    // Chain-wide figures, then one line per fault type (in order of first appearance).
+    std::int64_t false_alarms = 0, samples = 0;
     double fault_free = 0.0, blind = 0.0, duration = 0.0, compute = 0.0;
-    std::vector<double> delays;
+    std::vector<std::string> faults;
     for (const auto& run : row.runs) {
       const MetricsSummary& m = run.metrics;
       for (const auto& e : m.episodes) {
-        ++episodes;
-        if (e.detected) {
-          ++detected;
-          delays.push_back(e.delay_s);
+        if (std::find(faults.begin(), faults.end(), e.fault) == faults.end()) {
+          faults.push_back(e.fault);
         }
       }
       false_alarms += m.false_alarms;
@@ -150,16 +149,33 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
       samples += m.samples;
       compute += run.compute_seconds;
     }
-    out << "| " << row.chain << " | " << row.runs.size() << " | " << episodes << " | " << detected
-        << " | "
-        << (episodes > 0 ? Number(static_cast<double>(detected) / static_cast<double>(episodes))
-                         : "-")
-        << " | " << (delays.empty() ? "-" : Number(Median(delays), 6)) << " | " << false_alarms
-        << " | "
-        << (fault_free > 0 ? Number(static_cast<double>(false_alarms) / (fault_free / 3600.0))
-                           : "-")
-        << " | " << (duration > 0 ? Number(blind / duration) : "-") << " | "
-        << (samples > 0 ? Number(1e6 * compute / static_cast<double>(samples)) : "-") << " |\n";
+    const std::string chain_figures =
+        std::to_string(false_alarms) + " | " +
+        (fault_free > 0 ? Number(static_cast<double>(false_alarms) / (fault_free / 3600.0)) : "-") +
+        " | " + (duration > 0 ? Number(blind / duration) : "-") + " | " +
+        (samples > 0 ? Number(1e6 * compute / static_cast<double>(samples)) : "-") + " |\n";
+    if (faults.empty()) {
+      out << "| " << row.chain << " | - | " << row.runs.size() << " | 0 | 0 | - | - | "
+          << chain_figures;
+    }
+    for (const auto& fault : faults) {
+      std::int64_t episodes = 0, detected = 0;
+      std::vector<double> delays;
+      for (const auto& run : row.runs) {
+        for (const auto& e : run.metrics.episodes) {
+          if (e.fault != fault) continue;
+          ++episodes;
+          if (e.detected) {
+            ++detected;
+            delays.push_back(e.delay_s);
+          }
+        }
+      }
+      out << "| " << row.chain << " | " << fault << " | " << row.runs.size() << " | " << episodes
+          << " | " << detected << " | "
+          << Number(static_cast<double>(detected) / static_cast<double>(episodes)) << " | "
+          << (delays.empty() ? "-" : Number(Median(delays), 6)) << " | " << chain_figures;
+    }
   }
 }
 

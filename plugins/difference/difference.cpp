@@ -39,7 +39,7 @@ class Difference final : public ResidualGenerator {
     }
     sum_ += r - ring_[next_];
     ring_[next_] = r;
-    next_ = (next_ + 1) % ring_.size();
+    if (++next_ == ring_.size()) next_ = 0;
     if (count_ < ring_.size()) ++count_;
     if (next_ == 0) {
       // Once per window, sum afresh so rounding errors do not accumulate over long runs.

@@ -37,8 +37,9 @@ struct BenchRow {
   std::vector<RunResult> runs;
 };
 
-/// Prints the comparison table of `fdi bench` as markdown: per chain, runs, episodes, detection
-/// rate, median delay, false alarms per hour, blind-time share, compute time per sample.
+/// Prints the comparison table of `fdi bench` as markdown: per chain and fault type, runs,
+/// episodes, detection rate, median delay; per chain, false alarms (and per hour), blind-time
+/// share, compute time per sample.
 FDI_EXPORT void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows);
 
 }  // namespace fdi
