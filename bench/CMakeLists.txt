@@ -24,3 +24,19 @@ target_link_libraries(ship_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_f
 foreach(bench fdi_chain_bench ship_bench)
   target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
+
+# The paper's method (examples/ship/paper.ini): the Lemma-1 bounds box, vertices and exact on
+# their own (bounds.cpp linked in through fdi_lemma1_threshold_builtin), and the whole chain,
+# loaded as plugins from the build tree's plugin folder, against its plant. See paper_bench.cpp.
+set(FDI_PAPER_PLUGINS ship_propulsion mlp difference lemma1_threshold adaptive_cusum)
+add_executable(paper_bench paper_bench.cpp)
+target_link_libraries(paper_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
+                      fdi_lemma1_threshold_builtin)
+target_include_directories(paper_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
+                           ${PROJECT_SOURCE_DIR}/detectors/lemma1_threshold)
+foreach(plugin IN LISTS FDI_PAPER_PLUGINS)
+  add_dependencies(paper_bench fdi_plugin_${plugin})
+endforeach()
+target_compile_definitions(paper_bench PRIVATE
+  FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
+  FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")

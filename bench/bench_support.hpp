@@ -1,9 +1,16 @@
 #pragma once
 
-// What the fdi benchmarks share: Google Benchmark started with interleaved repetitions.
+// What the fdi benchmarks share: Google Benchmark started with interleaved repetitions, and a
+// console reporter that keeps the median (and fastest) repetition of each benchmark for the
+// ratios a program prints at its end.
 
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>  // isatty
+
+#include <algorithm>
+#include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,5 +31,43 @@ inline bool InitializeInterleaved(int argc, char** argv, int repetitions) {
   benchmark::Initialize(&args_count, args.data());
   return !benchmark::ReportUnrecognizedArguments(args_count, args.data());
 }
+
+/// The "min" statistic of the repetitions (the fastest), for ComputeStatistics("min", &Fastest);
+/// MedianReporter keeps it.
+inline double Fastest(const std::vector<double>& v) {
+  double m = HUGE_VAL;
+  for (const double x : v) m = std::min(m, x);
+  return m;
+}
+
+/// The console output as usual (colour on a terminal only), plus, per benchmark (by the name it
+/// was registered with), the median repetition and, when the benchmark computes the "min"
+/// statistic, the fastest one.
+class MedianReporter : public benchmark::ConsoleReporter {
+ public:
+  MedianReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& reports) override {
+    for (const Run& run : reports) {
+      if (run.run_type != Run::RT_Aggregate || run.error_occurred) continue;
+      if (run.aggregate_name != "median" && run.aggregate_name != "min") continue;
+      const double seconds =
+          run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
+      (run.aggregate_name == "median" ? medians_ : minimums_)[run.run_name.function_name] = seconds;
+    }
+    ConsoleReporter::ReportRuns(reports);
+  }
+  /// Seconds per iteration of a benchmark's median (or fastest) repetition, or NaN when it did
+  /// not run with repetitions (or, for Min, does not compute "min").
+  double Median(const std::string& name) const { return Find(medians_, name); }
+  double Min(const std::string& name) const { return Find(minimums_, name); }
+
+ private:
+  static double Find(const std::map<std::string, double>& m, const std::string& name) {
+    const auto it = m.find(name);
+    return it == m.end() ? std::nan("") : it->second;
+  }
+  std::map<std::string, double> medians_;
+  std::map<std::string, double> minimums_;
+};
 
 }  // namespace fdi::bench

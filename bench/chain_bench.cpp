@@ -16,7 +16,6 @@
 #include "temp_dir.hpp"
 
 #include <stdlib.h>  // mkdtemp
-#include <unistd.h>  // isatty
 
 #include <algorithm>
 #include <cmath>
@@ -26,7 +25,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -167,40 +165,6 @@ void BM_Chain(benchmark::State& state, fdi::Chain* chain, std::int64_t samples) 
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-// The console output as usual (colour on a terminal only), plus the median and fastest
-// repetition of each benchmark kept for the ratio.
-class MedianReporter : public benchmark::ConsoleReporter {
- public:
-  MedianReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& reports) override {
-    for (const Run& run : reports) {
-      if (run.run_type != Run::RT_Aggregate || run.error_occurred) continue;
-      if (run.aggregate_name != "median" && run.aggregate_name != "min") continue;
-      const double seconds =
-          run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-      (run.aggregate_name == "median" ? medians_ : minimums_)[run.run_name.function_name] = seconds;
-    }
-    ConsoleReporter::ReportRuns(reports);
-  }
-  // Seconds per iteration of a benchmark's median (or fastest) repetition, or NaN.
-  double Median(const std::string& name) const { return Find(medians_, name); }
-  double Min(const std::string& name) const { return Find(minimums_, name); }
-
- private:
-  static double Find(const std::map<std::string, double>& m, const std::string& name) {
-    const auto it = m.find(name);
-    return it == m.end() ? std::nan("") : it->second;
-  }
-  std::map<std::string, double> medians_;
-  std::map<std::string, double> minimums_;
-};
-
-double Min(const std::vector<double>& v) {
-  double m = HUGE_VAL;
-  for (const double x : v) m = std::min(m, x);
-  return m;
-}
-
 int Main(int argc, char** argv) {
   if (!fdi::bench::InitializeInterleaved(argc, argv, kRepetitions)) return 1;
 
@@ -247,10 +211,10 @@ int Main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime()
         ->ReportAggregatesOnly(true)
-        ->ComputeStatistics("min", &Min);
+        ->ComputeStatistics("min", &fdi::bench::Fastest);
   }
 
-  MedianReporter reporter;
+  fdi::bench::MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 

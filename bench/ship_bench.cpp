@@ -20,7 +20,6 @@
 #include "temp_dir.hpp"
 
 #include <stdlib.h>  // mkdtemp
-#include <unistd.h>  // isatty
 
 #include <cmath>
 #include <cstdint>
@@ -29,7 +28,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <span>
 #include <stdexcept>
@@ -101,29 +99,6 @@ void BM_Ship(benchmark::State& state, fdi::Plant* plant) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-// The console output as usual (colour on a terminal only), plus the median of each benchmark.
-class MedianReporter : public benchmark::ConsoleReporter {
- public:
-  MedianReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& reports) override {
-    for (const Run& run : reports) {
-      if (run.run_type != Run::RT_Aggregate || run.error_occurred) continue;
-      if (run.aggregate_name != "median") continue;
-      // Seconds per iteration, that is per sample.
-      medians_[run.run_name.function_name] =
-          run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
-    }
-    ConsoleReporter::ReportRuns(reports);
-  }
-  double Median(const std::string& name) const {
-    const auto it = medians_.find(name);
-    return it == medians_.end() ? std::nan("") : it->second;
-  }
-
- private:
-  std::map<std::string, double> medians_;
-};
-
 int Main(int argc, char** argv) {
   if (!fdi::bench::InitializeInterleaved(argc, argv, kRepetitions)) return 1;
 
@@ -155,7 +130,7 @@ int Main(int argc, char** argv) {
         ->ReportAggregatesOnly(true);
   }
 
-  MedianReporter reporter;
+  fdi::bench::MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 

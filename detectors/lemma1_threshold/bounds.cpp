@@ -144,42 +144,27 @@ Range Bounder::Propagate(const double* x, const double* centre, const double* ra
 
 Range Bounder::Box(const double* x, const double* radius) {
   if (!one_hidden_layer() || channels_.size() != 1) return Propagate(x, nullptr, radius);
-  // Lemma 1 as printed, O(q): each neuron's lower or upper tanh value, by the sign of its
+  // Lemma 1 as printed, O(q): each neuron's lower or upper activation, by the sign of its
   // output weight.
   const Layer& hidden = layers_.front();
   const Eigen::Index q = hidden.bias.size();
-  const double delta = radius[0];
+  double* lo = a0_.data();
+  double* hi = next_.data();
+  HiddenBox(x, radius, lo, hi);
   Range y{b2_, b2_};
   for (Eigen::Index j = 0; j < q; ++j) {
-    double a = hidden.bias[j];
-    for (Eigen::Index i = 0; i < inputs_; ++i) a += hidden.weights(j, i) * x[i];
-    const auto k = static_cast<std::size_t>(j);
-    const double spread = std::abs(w1c_[k]) * delta;
-    const double lo = Activate(hidden.activation, a - spread);
-    const double hi = Activate(hidden.activation, a + spread);
-    const double w = w2_[k];
-    y.lo += w * (w >= 0.0 ? lo : hi);
-    y.hi += w * (w >= 0.0 ? hi : lo);
+    const double w = w2_[static_cast<std::size_t>(j)];
+    y.lo += w * (w >= 0.0 ? lo[j] : hi[j]);
+    y.hi += w * (w >= 0.0 ? hi[j] : lo[j]);
   }
   return y;
 }
 
-Range Bounder::Vertices(const double* x, const double* radius) {
-  if (!one_hidden_layer()) {
-    throw Error("Lemma 1 vertices: the enumeration is for one hidden layer; this network has " +
-                std::to_string(layers_.size() - 1) + ". Use box or exact.");
-  }
+void Bounder::HiddenBox(const double* x, const double* radius, double* lo, double* hi) {
+  // Each neuron at the most negative and most positive pre-activation the perturbation allows
+  // (paper: xi_l = sigma_l(W1 zeta -+ |w1_l^i| delta)); activations monotone.
   const Layer& hidden = layers_.front();
   const Eigen::Index q = hidden.bias.size();
-  if (q > kMaxVertexNeurons) {
-    throw Error("Lemma 1 vertices: 2^" + std::to_string(q) +
-                " vertices are too many to enumerate (at most 2^" +
-                std::to_string(kMaxVertexNeurons) + "). Use box, which gives the same numbers.");
-  }
-  // The hidden-layer box: each neuron at its value for the most negative and most positive
-  // pre-activation the perturbation allows (paper: xi_l = sigma_l(W1 zeta -+ |w1_l^i| delta)).
-  double* lo = a0_.data();
-  double* hi = next_.data();
   for (Eigen::Index j = 0; j < q; ++j) {
     double a = hidden.bias[j];
     for (Eigen::Index i = 0; i < inputs_; ++i) a += hidden.weights(j, i) * x[i];
@@ -187,11 +172,29 @@ Range Bounder::Vertices(const double* x, const double* radius) {
     for (std::size_t c = 0; c < channels_.size(); ++c) {
       spread += std::abs(hidden.weights(j, channels_[c])) * radius[c];
     }
-    lo[j] = Activate(hidden.activation, a - spread);
-    hi[j] = Activate(hidden.activation, a + spread);
+    lo[j] = a - spread;
+    hi[j] = a + spread;
   }
-  const Eigen::RowVectorXd& w2 = layers_.back().weights;
-  const double b2 = layers_.back().bias[0];
+  ActivateAll(hidden.activation, lo, q);
+  ActivateAll(hidden.activation, hi, q);
+}
+
+Range Bounder::Vertices(const double* x, const double* radius) {
+  if (!one_hidden_layer()) {
+    throw Error("Lemma 1 vertices: the enumeration is for one hidden layer; this network has " +
+                std::to_string(layers_.size() - 1) + ". Use box or exact.");
+  }
+  const Eigen::Index q = layers_.front().bias.size();
+  if (q > kMaxVertexNeurons) {
+    throw Error("Lemma 1 vertices: 2^" + std::to_string(q) +
+                " vertices are too many to enumerate (at most 2^" +
+                std::to_string(kMaxVertexNeurons) + "). Use box, which gives the same numbers.");
+  }
+  double* lo = a0_.data();
+  double* hi = next_.data();
+  HiddenBox(x, radius, lo, hi);
+  const double* w2 = w2_.data();
+  const double b2 = b2_;
   Range y{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   const std::uint32_t count = std::uint32_t{1} << q;
   for (std::uint32_t kappa = 0; kappa < count; ++kappa) {

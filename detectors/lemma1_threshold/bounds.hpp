@@ -70,6 +70,8 @@ class Bounder {
   // Interval propagation of the box centre + [-radius, radius] (per perturbed channel).
   Range Propagate(const double* x, const double* centre, const double* radius);
   double EvaluateAt(const double* x, const double* offset);
+  // One hidden layer: the activations at the ends of each neuron's pre-activation interval.
+  void HiddenBox(const double* x, const double* radius, double* lo, double* hi);
   // One hidden layer, one channel: branch and bound with box and slope enclosures.
   Range Exact1d(const double* x, double radius, double tolerance, ExactStats& stats,
                 std::int64_t max_evaluations);

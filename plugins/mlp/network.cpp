@@ -295,7 +295,7 @@ void Network::Predict(const double* x, double* y) const {
       const double* column = layer.weights.data() + i * rows;
       for (Eigen::Index j = 0; j < rows; ++j) a[j] += column[j] * zi;
     }
-    for (Eigen::Index j = 0; j < rows; ++j) a[j] = Activate(layer.activation, a[j]);
+    ActivateAll(layer.activation, a.data(), rows);
     z = a.data();
     width = rows;
   }
