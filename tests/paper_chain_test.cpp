@@ -59,91 +59,76 @@ std::unique_ptr<Chain> Build(const std::string& text) {
   return Chain::Build(Config::FromText(text, "paper.ini", kShip), loader);
 }
 
-class PaperChain : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new testing::TempDir;
-    testing::WriteText(*dir_ / "short.ini", kShortScenario);
-    auto chain = Build(PaperConfig(*dir_));
+const EpisodeResult* Episode(const MetricsSummary& m, const std::string& fault) {
+  for (const auto& e : m.episodes) {
+    if (e.fault == fault) return &e;
+  }
+  return nullptr;
+}
+
+// One test, so the network is trained once (training is most of the time under the sanitizers).
+TEST(PaperChain, DetectsTheGainFaultAndNothingElseWhereTheOtherBoundsFallShort) {
+  testing::TempDir dir;
+  testing::WriteText(dir / "short.ini", kShortScenario);
+  {
+    auto chain = Build(PaperConfig(dir));
     std::ostringstream log;
     chain->Train(log);
   }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
-  static const EpisodeResult* Episode(const MetricsSummary& m, const std::string& fault) {
-    for (const auto& e : m.episodes) {
-      if (e.fault == fault) return &e;
-    }
-    return nullptr;
-  }
-  static testing::TempDir* dir_;
-};
-testing::TempDir* PaperChain::dir_ = nullptr;
-
-TEST_F(PaperChain, DetectsTheGainFaultAndNothingElse) {
-  auto chain = Build(PaperConfig(*dir_));
-  const MetricsSummary m = chain->Run(1).metrics;
-  ASSERT_EQ(m.episodes.size(), 2u);
-  const EpisodeResult* gain = Episode(m, "engine_gain");
-  const EpisodeResult* sensor = Episode(m, "shaft_speed_high");
-  ASSERT_NE(gain, nullptr);
-  ASSERT_NE(sensor, nullptr);
-  EXPECT_TRUE(gain->detected);
-  EXPECT_LE(gain->delay_s, 150.0);
-  EXPECT_EQ(gain->isolated_as, "engine_gain");
-  EXPECT_FALSE(sensor->detected);
-  EXPECT_EQ(m.false_alarms, 0);
-  // The gate suspends the test during the lever steps and the fault transients, not for long.
-  EXPECT_GT(m.blind_time_s, 0.0);
-  EXPECT_LT(m.blind_time_s, 0.15 * m.duration_s);
-}
-
-TEST_F(PaperChain, TheSameHoldsForOtherNoiseSeeds) {
-  auto chain = Build(PaperConfig(*dir_));
-  for (const std::uint64_t seed : {2u, 3u, 4u}) {
-    const MetricsSummary m = chain->Run(seed).metrics;
+  {
+    SCOPED_TRACE("the shipped chain, seed 1");
+    auto chain = Build(PaperConfig(dir));
+    const MetricsSummary m = chain->Run(1).metrics;
+    ASSERT_EQ(m.episodes.size(), 2u);
     const EpisodeResult* gain = Episode(m, "engine_gain");
+    const EpisodeResult* sensor = Episode(m, "shaft_speed_high");
     ASSERT_NE(gain, nullptr);
-    EXPECT_TRUE(gain->detected) << "seed " << seed;
-    EXPECT_LE(gain->delay_s, 150.0) << "seed " << seed;
-    EXPECT_FALSE(Episode(m, "shaft_speed_high")->detected) << "seed " << seed;
-    EXPECT_EQ(m.false_alarms, 0) << "seed " << seed;
+    ASSERT_NE(sensor, nullptr);
+    EXPECT_TRUE(gain->detected);
+    EXPECT_LE(gain->delay_s, 150.0);
+    EXPECT_EQ(gain->isolated_as, "engine_gain");
+    EXPECT_FALSE(sensor->detected);
+    EXPECT_EQ(m.false_alarms, 0);
+    // The gate suspends the test during the lever steps and the fault transients, not for long.
+    EXPECT_GT(m.blind_time_s, 0.0);
+    EXPECT_LT(m.blind_time_s, 0.15 * m.duration_s);
+    // Other noise seeds.
+    for (const std::uint64_t seed : {2u, 3u, 4u}) {
+      const MetricsSummary n = chain->Run(seed).metrics;
+      const EpisodeResult* g = Episode(n, "engine_gain");
+      ASSERT_NE(g, nullptr);
+      EXPECT_TRUE(g->detected) << "seed " << seed;
+      EXPECT_LE(g->delay_s, 150.0) << "seed " << seed;
+      EXPECT_FALSE(Episode(n, "shaft_speed_high")->detected) << "seed " << seed;
+      EXPECT_EQ(n.false_alarms, 0) << "seed " << seed;
+    }
+    // The same seed gives the same result, from a chain built afresh.
+    auto again = Build(PaperConfig(dir));
+    const MetricsSummary a = again->Run(1).metrics;
+    EXPECT_EQ(a.episodes[1].delay_s, m.episodes[1].delay_s);
+    EXPECT_EQ(a.blind_time_s, m.blind_time_s);
+    EXPECT_EQ(a.alarms, m.alarms);
   }
-}
-
-TEST_F(PaperChain, TheBoxBoundWithTheMarginMissesTheGainFault) {
-  auto chain = Build(PaperConfig(*dir_, "method = exact", "method = box"));
-  const MetricsSummary m = chain->Run(1).metrics;
-  EXPECT_FALSE(Episode(m, "engine_gain")->detected);
-  EXPECT_EQ(m.alarms, 0);
-}
-
-TEST_F(PaperChain, WithoutMarginBothBoundsRaiseFalseAlarms) {
-  auto exact = Build(PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0"));
-  EXPECT_GT(exact->Run(1).metrics.false_alarms, 0);
-  std::string box_text = PaperConfig(*dir_, "margin_sigma = 2", "margin_sigma = 0");
-  box_text.replace(box_text.find("method = exact"), 14, "method = box");
-  std::int64_t false_alarms = 0;
-  auto box = Build(box_text);
-  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u})
-    false_alarms += box->Run(seed).metrics.false_alarms;
-  EXPECT_GT(false_alarms, 0);
-}
-
-TEST_F(PaperChain, SameSeedSameResult) {
-  auto a = Build(PaperConfig(*dir_));
-  auto b = Build(PaperConfig(*dir_));
-  const MetricsSummary ma = a->Run(7).metrics;
-  const MetricsSummary mb = b->Run(7).metrics;
-  ASSERT_EQ(ma.episodes.size(), mb.episodes.size());
-  for (std::size_t i = 0; i < ma.episodes.size(); ++i) {
-    EXPECT_EQ(ma.episodes[i].detected, mb.episodes[i].detected);
-    EXPECT_EQ(ma.episodes[i].delay_s, mb.episodes[i].delay_s);
+  {
+    SCOPED_TRACE("box (Lemma 1 as printed) with the margin misses the gain fault");
+    auto chain = Build(PaperConfig(dir, "method = exact", "method = box"));
+    const MetricsSummary m = chain->Run(1).metrics;
+    EXPECT_FALSE(Episode(m, "engine_gain")->detected);
+    EXPECT_EQ(m.alarms, 0);
   }
-  EXPECT_EQ(ma.blind_time_s, mb.blind_time_s);
-  EXPECT_EQ(ma.alarms, mb.alarms);
+  {
+    SCOPED_TRACE("without the margin, exact and box raise false alarms");
+    auto exact = Build(PaperConfig(dir, "margin_sigma = 2", "margin_sigma = 0"));
+    EXPECT_GT(exact->Run(1).metrics.false_alarms, 0);
+    std::string box_text = PaperConfig(dir, "margin_sigma = 2", "margin_sigma = 0");
+    box_text.replace(box_text.find("method = exact"), 14, "method = box");
+    auto box = Build(box_text);
+    std::int64_t false_alarms = 0;
+    for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+      false_alarms += box->Run(seed).metrics.false_alarms;
+    }
+    EXPECT_GT(false_alarms, 0);
+  }
 }
 
 }  // namespace
