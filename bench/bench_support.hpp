@@ -10,9 +10,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <exception>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "fdi/chain.hpp"
 
 namespace fdi::bench {
 
@@ -69,5 +74,35 @@ class MedianReporter : public benchmark::ConsoleReporter {
   std::map<std::string, double> medians_;
   std::map<std::string, double> minimums_;
 };
+
+/// Reports `samples` per iteration as items per second and as the seconds per sample
+/// (`per_sample`, shown as e.g. 600n: the inverse of items_per_second).
+inline void CountSamples(benchmark::State& state, std::int64_t samples) {
+  state.SetItemsProcessed(state.iterations() * samples);
+  state.counters["per_sample"] = benchmark::Counter(
+      static_cast<double>(samples),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+/// One whole run of `chain` with `seed` per iteration, without trace output.
+inline void BM_ChainRun(benchmark::State& state, fdi::Chain* chain, std::uint64_t seed,
+                        std::int64_t samples) {
+  for (auto _ : state) {
+    fdi::RunResult result = chain->Run(seed);
+    benchmark::DoNotOptimize(result);
+  }
+  CountSamples(state, samples);
+}
+
+/// Runs `main` and turns an exception into a message naming the program and exit status 1.
+template <class F>
+int Guarded(const char* program, F&& main) {
+  try {
+    return main();
+  } catch (const std::exception& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return 1;
+  }
+}
 
 }  // namespace fdi::bench

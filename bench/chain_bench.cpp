@@ -152,19 +152,6 @@ constexpr const char* kPlugins[] = {"csv_replay", "linear", "difference", "fixed
 
 using fdi::testing::TempDir;
 
-void BM_Chain(benchmark::State& state, fdi::Chain* chain, std::int64_t samples) {
-  const std::uint64_t seed = chain->default_seed();
-  for (auto _ : state) {
-    fdi::RunResult result = chain->Run(seed);
-    benchmark::DoNotOptimize(result);
-  }
-  state.SetItemsProcessed(state.iterations() * samples);
-  // Seconds per sample (shown as e.g. 290n), the inverse of items_per_second.
-  state.counters["per_sample"] = benchmark::Counter(
-      static_cast<double>(samples),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-}
-
 int Main(int argc, char** argv) {
   if (!fdi::bench::InitializeInterleaved(argc, argv, kRepetitions)) return 1;
 
@@ -207,7 +194,8 @@ int Main(int argc, char** argv) {
   const std::int64_t samples = a.samples;
   for (const auto& [name, chain] : {std::pair{"BM_Chain/plugins", plugins.get()},
                                     std::pair{"BM_Chain/static", statics.get()}}) {
-    benchmark::RegisterBenchmark(name, BM_Chain, chain, samples)
+    benchmark::RegisterBenchmark(name, fdi::bench::BM_ChainRun, chain, chain->default_seed(),
+                                 samples)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime()
         ->ReportAggregatesOnly(true)
@@ -246,10 +234,5 @@ int Main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "fdi_chain_bench: " << e.what() << "\n";
-    return 1;
-  }
+  return fdi::bench::Guarded("fdi_chain_bench", [&] { return Main(argc, argv); });
 }

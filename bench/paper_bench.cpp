@@ -301,19 +301,6 @@ double CheckWindowMeans(fdi::Chain& chain, std::uint64_t seed, fdi::lemma1::Boun
   return worst;
 }
 
-void BM_Chain(benchmark::State& state, fdi::Chain* chain, std::uint64_t seed,
-              std::int64_t samples) {
-  for (auto _ : state) {
-    fdi::RunResult result = chain->Run(seed);
-    benchmark::DoNotOptimize(result);
-  }
-  state.SetItemsProcessed(state.iterations() * samples);
-  // Seconds per sample (shown as e.g. 600n), the inverse of items_per_second.
-  state.counters["per_sample"] = benchmark::Counter(
-      static_cast<double>(samples),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-}
-
 // Start and the whole scenario per iteration, as Chain::Run drives the plant.
 void BM_Plant(benchmark::State& state, fdi::Plant* plant, std::uint64_t seed,
               std::int64_t samples) {
@@ -332,10 +319,7 @@ void BM_Plant(benchmark::State& state, fdi::Plant* plant, std::uint64_t seed,
       break;
     }
   }
-  state.SetItemsProcessed(state.iterations() * samples);
-  state.counters["per_sample"] = benchmark::Counter(
-      static_cast<double>(samples),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  fdi::bench::CountSamples(state, samples);
 }
 
 // Copies `source` (a chain config) and every scenario file its sections name into `dir`, so the
@@ -454,7 +438,8 @@ int Main(int argc, char** argv) {
         ->Unit(benchmark::kNanosecond);
   }
   add("BM_ExactPaper", BM_Bound, &paper, &windows, Method::kExact)->Unit(benchmark::kNanosecond);
-  add("BM_Chain", BM_Chain, chain.get(), seed, samples)->Unit(benchmark::kMillisecond);
+  add("BM_Chain", fdi::bench::BM_ChainRun, chain.get(), seed, samples)
+      ->Unit(benchmark::kMillisecond);
   add("BM_Plant", BM_Plant, plant.get(), seed, samples)->Unit(benchmark::kMillisecond);
 
   fdi::bench::MedianReporter reporter;
@@ -513,10 +498,5 @@ int Main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "paper_bench: " << e.what() << "\n";
-    return 1;
-  }
+  return fdi::bench::Guarded("paper_bench", [&] { return Main(argc, argv); });
 }

@@ -163,10 +163,5 @@ int Main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ship_bench: " << e.what() << "\n";
-    return 1;
-  }
+  return fdi::bench::Guarded("ship_bench", [&] { return Main(argc, argv); });
 }

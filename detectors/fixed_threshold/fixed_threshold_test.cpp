@@ -20,7 +20,10 @@ namespace fdi {
 namespace {
 
 using ::fdi::testing::ErrorOf;
+using ::fdi::testing::Gaussian;
 using ::fdi::testing::MakeStage;
+using ::fdi::testing::MeanStd;
+using ::fdi::testing::TwoPass;
 using ::testing::HasSubstr;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -40,28 +43,6 @@ Limits Evaluate(Threshold& t, double residual = 0.0) {
   std::vector<double> out(t.outputs().size(), std::numeric_limits<double>::quiet_NaN());
   const bool evaluated = t.Evaluate(in, out);
   return {evaluated, out[0], out[1]};
-}
-
-// Mean and sample standard deviation in two passes.
-struct MeanStd {
-  double mean;
-  double std;
-};
-MeanStd TwoPass(const std::vector<double>& x) {
-  double sum = 0.0;
-  for (const double v : x) sum += v;
-  const double mean = sum / static_cast<double>(x.size());
-  double squares = 0.0;
-  for (const double v : x) squares += (v - mean) * (v - mean);
-  return {mean, std::sqrt(squares / static_cast<double>(x.size() - 1))};
-}
-
-std::vector<double> Gaussian(std::size_t n, double mean, double sigma, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(mean, sigma);
-  std::vector<double> x(n);
-  for (auto& v : x) v = normal(rng);
-  return x;
 }
 
 void Calibrate(Threshold& t, const std::vector<double>& x) {

@@ -22,6 +22,7 @@
 
 #include "fdi/error.hpp"
 #include "fdi/network_view.hpp"
+#include "hand_network.hpp"
 
 namespace fdi::lemma1 {
 namespace {
@@ -31,39 +32,6 @@ using ::testing::HasSubstr;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---- An independent forward pass --------------------------------------------------------------
-
-double HandActivate(Activation activation, double v) {
-  switch (activation) {
-    case Activation::kIdentity: return v;
-    case Activation::kTanh: return std::tanh(v);
-    case Activation::kLogistic: return 1.0 / (1.0 + std::exp(-v));
-    case Activation::kRelu: return v > 0.0 ? v : 0.0;
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
-// The raw output `output` of the view at raw input x, as the NetworkView comment writes it:
-// z0 = (x - offset) .* scale, z_{l+1} = f_l(W_l z_l + b_l), y = z_L .* out_scale + out_offset.
-double Forward(const NetworkView& net, int output, const std::vector<double>& x) {
-  std::vector<double> z(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    z[i] = (x[i] - net.input_offset[k]) * net.input_scale[k];
-  }
-  for (const DenseLayer& layer : net.layers) {
-    std::vector<double> a(static_cast<std::size_t>(layer.weights.rows()));
-    for (Eigen::Index r = 0; r < layer.weights.rows(); ++r) {
-      double sum = layer.bias[r];
-      for (Eigen::Index c = 0; c < layer.weights.cols(); ++c) {
-        sum += layer.weights(r, c) * z[static_cast<std::size_t>(c)];
-      }
-      a[static_cast<std::size_t>(r)] = HandActivate(layer.activation, sum);
-    }
-    z = std::move(a);
-  }
-  const auto o = static_cast<Eigen::Index>(output);
-  return z[static_cast<std::size_t>(output)] * net.output_scale[o] + net.output_offset[o];
-}
 
 // x with d[i] added on channels[i].
 std::vector<double> Perturbed(const std::vector<double>& x, const std::vector<int>& channels,
@@ -89,44 +57,6 @@ double Magnitude(const NetworkView& net, int output) {
 // Rounding slack between the Bounder's folded arithmetic and Forward.
 double Slack(const NetworkView& net, int output) {
   return 1e-11 * (1.0 + Magnitude(net, output));
-}
-
-// The Lemma-1 interval of one hidden layer by brute force: every vertex xi^kappa of eq. (11),
-// kappa = 1..2^q, with each neuron at sigma(a_j -+ sum_c |w1_jc| delta_c), mapped through W2 and
-// the output scaling. Written from the raw weights; independent of the Bounder.
-Range HandVertices(const NetworkView& net, int output, const std::vector<double>& x,
-                   const std::vector<int>& channels, const std::vector<double>& radius) {
-  const DenseLayer& hidden = net.layers.front();
-  const DenseLayer& last = net.layers.back();
-  const auto q = static_cast<int>(hidden.weights.rows());
-  std::vector<double> lo(static_cast<std::size_t>(q)), hi(static_cast<std::size_t>(q));
-  for (int j = 0; j < q; ++j) {
-    double a = hidden.bias[j];
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      const auto k = static_cast<Eigen::Index>(i);
-      a += hidden.weights(j, k) * (x[i] - net.input_offset[k]) * net.input_scale[k];
-    }
-    double spread = 0.0;
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      const auto k = static_cast<Eigen::Index>(channels[c]);
-      spread += std::abs(hidden.weights(j, k) * net.input_scale[k]) * radius[c];
-    }
-    lo[static_cast<std::size_t>(j)] = HandActivate(hidden.activation, a - spread);
-    hi[static_cast<std::size_t>(j)] = HandActivate(hidden.activation, a + spread);
-  }
-  const auto o = static_cast<Eigen::Index>(output);
-  Range r{kInf, -kInf};
-  for (std::uint32_t kappa = 0; kappa < (std::uint32_t{1} << q); ++kappa) {
-    double v = last.bias[o];
-    for (int j = 0; j < q; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      v += last.weights(o, j) * (((kappa >> j) & 1U) != 0 ? hi[k] : lo[k]);
-    }
-    const double y = v * net.output_scale[o] + net.output_offset[o];
-    r.lo = std::min(r.lo, y);
-    r.hi = std::max(r.hi, y);
-  }
-  return r;
 }
 
 // ---- Random networks ---------------------------------------------------------------------------
@@ -300,24 +230,12 @@ Derivatives DerivativeBounds(const NetworkView& net, int channel) {
 // nearest sample at most h / 2 away); an extremum at an end is sampled exactly.
 Sampled SampleAlong(const NetworkView& net, const std::vector<double>& x, int channel, double delta,
                     int n) {
+  const testing::HandSamples samples = testing::HandSampleAlong(net, 0, x, channel, delta, n);
   Sampled s;
   s.points = n;
-  int arg_min = 0, arg_max = 0;
-  std::vector<double> p = x;
-  for (int k = 0; k < n; ++k) {
-    const double d = k == n - 1 ? delta : -delta + 2.0 * delta * k / (n - 1);
-    p[static_cast<std::size_t>(channel)] = x[static_cast<std::size_t>(channel)] + d;
-    const double y = Forward(net, 0, p);
-    if (y < s.min) {
-      s.min = y;
-      arg_min = k;
-    }
-    if (y > s.max) {
-      s.max = y;
-      arg_max = k;
-    }
-  }
-  s.interior = (arg_min != 0 && arg_min != n - 1) || (arg_max != 0 && arg_max != n - 1);
+  s.min = samples.min;
+  s.max = samples.max;
+  s.interior = samples.interior;
   const double h = 2.0 * delta / (n - 1);
   const Derivatives b = DerivativeBounds(net, channel);
   s.error = std::min(b.lipschitz * h / 2.0, b.curvature * h * h / 8.0);
@@ -347,7 +265,7 @@ TEST(Bounder, EvaluateMatchesAnIndependentForwardPass) {
     const int output = f.Int(0, outputs - 1);
     Bounder b(net, output, {f.Int(0, net.input_size() - 1)});
     const std::vector<double> x = f.Input(net);
-    EXPECT_NEAR(b.Evaluate(x.data()), Forward(net, output, x), Slack(net, output))
+    EXPECT_NEAR(b.Evaluate(x.data()), testing::HandForward(net, output, x), Slack(net, output))
         << "network " << n;
   }
 }
@@ -383,7 +301,7 @@ TEST(Bounder, BoxEqualsVerticesOnRandomNetworks) {
     const Range vertices = b.Vertices(x.data(), radius.data());
     ASSERT_NEAR(box.lo, vertices.lo, 1e-12) << "network " << n << ", q = " << q;
     ASSERT_NEAR(box.hi, vertices.hi, 1e-12) << "network " << n << ", q = " << q;
-    const Range hand = HandVertices(net, 0, x, channel, radius);
+    const auto hand = testing::HandLemma1Vertices(net, 0, x, channel, radius);
     ASSERT_NEAR(box.lo, hand.lo, Slack(net, 0)) << "network " << n;
     ASSERT_NEAR(box.hi, hand.hi, Slack(net, 0)) << "network " << n;
     worst = std::max({worst, std::abs(box.lo - vertices.lo), std::abs(box.hi - vertices.hi)});
@@ -408,7 +326,7 @@ TEST(Bounder, BoxEqualsVerticesForSeveralChannels) {
     const Range vertices = b.Vertices(x.data(), radius.data());
     ASSERT_NEAR(box.lo, vertices.lo, 1e-12) << "network " << n;
     ASSERT_NEAR(box.hi, vertices.hi, 1e-12) << "network " << n;
-    const Range hand = HandVertices(net, 0, x, channels, radius);
+    const auto hand = testing::HandLemma1Vertices(net, 0, x, channels, radius);
     ASSERT_NEAR(vertices.lo, hand.lo, Slack(net, 0)) << "network " << n;
     ASSERT_NEAR(vertices.hi, hand.hi, Slack(net, 0)) << "network " << n;
   }
@@ -422,11 +340,11 @@ TEST(Bounder, BoundsTheOutputAskedFor) {
   const std::vector<double> radius = f.Radius(net, {1}, 0.5, 0.5);
   for (int output = 0; output < 2; ++output) {
     Bounder b(net, output, {1});
-    const Range hand = HandVertices(net, output, x, {1}, radius);
+    const auto hand = testing::HandLemma1Vertices(net, output, x, {1}, radius);
     const Range box = b.Box(x.data(), radius.data());
     EXPECT_NEAR(box.lo, hand.lo, Slack(net, output));
     EXPECT_NEAR(box.hi, hand.hi, Slack(net, output));
-    EXPECT_NEAR(b.Evaluate(x.data()), Forward(net, output, x), Slack(net, output));
+    EXPECT_NEAR(b.Evaluate(x.data()), testing::HandForward(net, output, x), Slack(net, output));
   }
 }
 
@@ -436,7 +354,7 @@ TEST(Bounder, ZeroRadiusGivesThePoint) {
   Bounder b(net, 0, {0});
   const std::vector<double> x = f.Input(net);
   const double zero = 0.0;
-  const double y = Forward(net, 0, x);
+  const double y = testing::HandForward(net, 0, x);
   for (const Range r :
        {b.Box(x.data(), &zero), b.Vertices(x.data(), &zero), b.Exact(x.data(), &zero, 1e-9)}) {
     EXPECT_NEAR(r.lo, y, Slack(net, 0));
@@ -600,7 +518,7 @@ void ExpectContained(const NetworkView& net, const std::vector<double>& x,
   int outside = 0;
   for (int k = 0; k < count; ++k) {
     const std::vector<double> d = f.Perturbation(radius);
-    const double y = Forward(net, 0, Perturbed(x, channels, d));
+    const double y = testing::HandForward(net, 0, Perturbed(x, channels, d));
     for (const auto& [name, r] : ranges) {
       if (!(y >= r.lo - slack && y <= r.hi + slack)) {
         if (++outside <= 3) {

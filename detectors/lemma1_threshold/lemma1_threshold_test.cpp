@@ -22,6 +22,7 @@
 #include "fdi/network_view.hpp"
 #include "fdi/stage.hpp"
 #include "fdi_test_support.hpp"
+#include "hand_network.hpp"
 
 namespace fdi {
 namespace {
@@ -30,43 +31,12 @@ using ::fdi::testing::ConfigErrorOf;
 using ::fdi::testing::ErrorOf;
 using ::fdi::testing::MakeStage;
 using ::testing::HasSubstr;
+using Interval = ::fdi::testing::HandRange;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr char kModel[] = "model.speed";
 
 // ---- The network ------------------------------------------------------------------------------
-
-double HandActivate(Activation activation, double v) {
-  switch (activation) {
-    case Activation::kIdentity: return v;
-    case Activation::kTanh: return std::tanh(v);
-    case Activation::kLogistic: return 1.0 / (1.0 + std::exp(-v));
-    case Activation::kRelu: return v > 0.0 ? v : 0.0;
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
-// Output `output` of the view at raw input x, from its raw weights and scaling.
-double Forward(const NetworkView& net, int output, const std::vector<double>& x) {
-  std::vector<double> z(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    z[i] = (x[i] - net.input_offset[k]) * net.input_scale[k];
-  }
-  for (const DenseLayer& layer : net.layers) {
-    std::vector<double> a(static_cast<std::size_t>(layer.weights.rows()));
-    for (Eigen::Index r = 0; r < layer.weights.rows(); ++r) {
-      double sum = layer.bias[r];
-      for (Eigen::Index c = 0; c < layer.weights.cols(); ++c) {
-        sum += layer.weights(r, c) * z[static_cast<std::size_t>(c)];
-      }
-      a[static_cast<std::size_t>(r)] = HandActivate(layer.activation, sum);
-    }
-    z = std::move(a);
-  }
-  const auto o = static_cast<Eigen::Index>(output);
-  return z[static_cast<std::size_t>(output)] * net.output_scale[o] + net.output_offset[o];
-}
 
 // The ship-like model of the tests: inputs theta_m (around -0.6, so relative perturbations use
 // |mean|), Y_m (around 0.8) and the delayed tap U_m[-25] (around 7); outputs U_hat and V_hat.
@@ -201,48 +171,6 @@ std::vector<double> WindowMean(const std::vector<std::vector<double>>& samples, 
   return mean;
 }
 
-struct Interval {
-  double lo;
-  double hi;
-};
-
-// Lemma 1 by brute force: each neuron at sigma(a_j -+ sum_c |w1_jc| delta_c), every vertex of the
-// hidden-layer box (eq. 11) through the output layer and scaling; one hidden layer.
-Interval HandBox(const NetworkView& net, int output, const std::vector<double>& x,
-                 const std::vector<int>& channels, const std::vector<double>& delta) {
-  const DenseLayer& hidden = net.layers.front();
-  const DenseLayer& last = net.layers.back();
-  const auto q = static_cast<int>(hidden.weights.rows());
-  std::vector<double> lo(static_cast<std::size_t>(q)), hi(static_cast<std::size_t>(q));
-  for (int j = 0; j < q; ++j) {
-    double a = hidden.bias[j];
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      const auto k = static_cast<Eigen::Index>(i);
-      a += hidden.weights(j, k) * (x[i] - net.input_offset[k]) * net.input_scale[k];
-    }
-    double spread = 0.0;
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      const auto k = static_cast<Eigen::Index>(channels[c]);
-      spread += std::abs(hidden.weights(j, k) * net.input_scale[k]) * delta[c];
-    }
-    lo[static_cast<std::size_t>(j)] = HandActivate(hidden.activation, a - spread);
-    hi[static_cast<std::size_t>(j)] = HandActivate(hidden.activation, a + spread);
-  }
-  const auto o = static_cast<Eigen::Index>(output);
-  Interval r{kInf, -kInf};
-  for (std::uint32_t kappa = 0; kappa < (std::uint32_t{1} << q); ++kappa) {
-    double v = last.bias[o];
-    for (int j = 0; j < q; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      v += last.weights(o, j) * (((kappa >> j) & 1U) != 0 ? hi[k] : lo[k]);
-    }
-    const double y = v * net.output_scale[o] + net.output_offset[o];
-    r.lo = std::min(r.lo, y);
-    r.hi = std::max(r.hi, y);
-  }
-  return r;
-}
-
 struct Sampled {
   double min = kInf;
   double max = -kInf;
@@ -267,24 +195,12 @@ Sampled SampleAlong(const NetworkView& net, int output, const std::vector<double
   const double h_wanted = std::sqrt(8.0 * 1e-8 / std::max(curvature, 1e-300));
   const int n = static_cast<int>(std::clamp(std::ceil(2.0 * delta / h_wanted) + 1.0, 20001.0, 1e6));
   const double h = 2.0 * delta / (n - 1);
+  const testing::HandSamples samples = testing::HandSampleAlong(net, output, x, c, delta, n);
   Sampled s;
   s.error = std::min(lipschitz * h / 2.0, curvature * h * h / 8.0);
-  int arg_min = 0, arg_max = 0;
-  std::vector<double> p = x;
-  for (int k = 0; k < n; ++k) {
-    const double d = k == n - 1 ? delta : -delta + h * k;
-    p[static_cast<std::size_t>(c)] = x[static_cast<std::size_t>(c)] + d;
-    const double y = Forward(net, output, p);
-    if (y < s.min) {
-      s.min = y;
-      arg_min = k;
-    }
-    if (y > s.max) {
-      s.max = y;
-      arg_max = k;
-    }
-  }
-  s.interior = (arg_min != 0 && arg_min != n - 1) || (arg_max != 0 && arg_max != n - 1);
+  s.min = samples.min;
+  s.max = samples.max;
+  s.interior = samples.interior;
   return s;
 }
 
@@ -309,8 +225,8 @@ void ExpectBoxLimits(const std::vector<Step>& steps,
                           ? relative * std::abs(mean[static_cast<std::size_t>(channels[c])])
                           : absolute[c]);
     }
-    const double y = Forward(net, output, mean);
-    const Interval box = HandBox(net, output, mean, channels, delta);
+    const double y = testing::HandForward(net, output, mean);
+    const Interval box = testing::HandLemma1Vertices(net, output, mean, channels, delta);
     EXPECT_NEAR(steps[k].lo, box.lo - y - margin, kClose) << "sample " << count;
     EXPECT_NEAR(steps[k].hi, box.hi - y + margin, kClose) << "sample " << count;
   }
@@ -412,7 +328,7 @@ TEST(Lemma1Threshold, ExactLimitsMatchDenseSampling) {
       ++evaluations;
       const std::vector<double> mean = WindowMean(samples, count, 5);
       const double delta = 0.1 * std::abs(mean[1]);
-      const double y = Forward(net, 0, mean);
+      const double y = testing::HandForward(net, 0, mean);
       const Sampled range = SampleAlong(net, 0, mean, 1, delta);
       ASSERT_TRUE(range.interior) << "the test network is meant to be non-monotone along Y_m";
       const std::string where =
@@ -421,7 +337,7 @@ TEST(Lemma1Threshold, ExactLimitsMatchDenseSampling) {
       EXPECT_GE(s.lo, range.min - y - tolerance - range.error - kClose) << where;
       EXPECT_GE(s.hi, range.max - y - kClose) << where;
       EXPECT_LE(s.hi, range.max - y + tolerance + range.error + kClose) << where;
-      const Interval box = HandBox(net, 0, mean, {1}, {delta});
+      const Interval box = testing::HandLemma1Vertices(net, 0, mean, {1}, {delta});
       EXPECT_GT(s.lo - (box.lo - y) + (box.hi - y) - s.hi, 0.1) << where << ": box is not wider";
     }
     EXPECT_EQ(evaluations, 3);
@@ -485,13 +401,13 @@ TEST(Lemma1Threshold, DeepNetworkWithBoxAndExact) {
     ASSERT_TRUE(b.evaluated && e.evaluated);
     const std::vector<double> mean = WindowMean(samples, 5, 5);
     const double delta = 0.1 * std::abs(mean[1]);
-    const double y = Forward(net, 0, mean);
+    const double y = testing::HandForward(net, 0, mean);
     double lo = kInf, hi = -kInf;
     std::vector<double> p = mean;
     for (int k = 0; k <= 20000; ++k) {
       p[1] = mean[1] - delta + 2.0 * delta * k / 20000;
-      lo = std::min(lo, Forward(net, 0, p) - y);
-      hi = std::max(hi, Forward(net, 0, p) - y);
+      lo = std::min(lo, testing::HandForward(net, 0, p) - y);
+      hi = std::max(hi, testing::HandForward(net, 0, p) - y);
     }
     EXPECT_LE(b.lo, e.lo + 1e-12);
     EXPECT_GE(b.hi, e.hi - 1e-12);
@@ -506,16 +422,6 @@ TEST(Lemma1Threshold, AbsoluteMarginWidensBothLimits) {
   const auto t = MakeBound("channels = Y_m\nmethod = box\nwindow = 5\nmargin = 0.25\n");
   const auto samples = Samples(10);
   ExpectBoxLimits(Feed(*t, samples), samples, ShipView(), 0, {1}, 5, 5, 0.1, {}, 0.25);
-}
-
-// Mean and sample standard deviation in two passes.
-double TwoPassStd(const std::vector<double>& x) {
-  double sum = 0.0;
-  for (const double v : x) sum += v;
-  const double mean = sum / static_cast<double>(x.size());
-  double squares = 0.0;
-  for (const double v : x) squares += (v - mean) * (v - mean);
-  return std::sqrt(squares / static_cast<double>(x.size() - 1));
 }
 
 void Observe(Threshold& t, const std::vector<double>& residuals) {
@@ -550,7 +456,7 @@ TEST(Lemma1Threshold, MarginSigmaCalibratesOnTheObservedResidual) {
   EXPECT_FALSE(t->needs_calibration());
   std::vector<double> kept(first.begin() + 5, first.end());
   kept.insert(kept.end(), second.begin() + 5, second.end());
-  const double sigma = TwoPassStd(kept);
+  const double sigma = testing::TwoPass(kept).std;
   const nlohmann::json c = t->calibration();
   EXPECT_EQ(c.at("samples").get<std::int64_t>(), static_cast<std::int64_t>(kept.size()));
   EXPECT_NEAR(c.at("residual_sigma").get<double>(), sigma, 1e-12);

@@ -24,6 +24,7 @@ namespace fdi {
 namespace {
 
 using ::fdi::testing::ErrorOf;
+using ::fdi::testing::Gaussian;
 using ::fdi::testing::MakeStage;
 using ::testing::HasSubstr;
 
@@ -51,14 +52,6 @@ Out Update(ChangeDetector& d, double x) {
 void Calibrate(ChangeDetector& d, const std::vector<double>& x) {
   for (const double v : x) d.ObserveCalibration(std::span<const double>(&v, 1));
   d.FinishCalibration();
-}
-
-std::vector<double> Gaussian(std::size_t n, double mean, double sigma, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(mean, sigma);
-  std::vector<double> x(n);
-  for (auto& v : x) v = normal(rng);
-  return x;
 }
 
 // Page's two-sided CUSUM as in Basseville and Nikiforov (1993), sect. 2.2.

@@ -12,52 +12,17 @@
 
 #include "fdi/channel.hpp"
 #include "fdi/error.hpp"
+#include "hand_network.hpp"
 
 namespace fdi {
 namespace {
 
+using ::fdi::testing::HandActivate;
+using ::fdi::testing::HandEvaluate;
 using ::testing::HasSubstr;
 
 constexpr Activation kActivations[] = {Activation::kIdentity, Activation::kTanh,
                                        Activation::kLogistic, Activation::kRelu};
-
-// The activation functions written out independently of fdi::Activate.
-double HandActivate(Activation activation, double x) {
-  switch (activation) {
-    case Activation::kIdentity: return x;
-    case Activation::kTanh: return 1.0 - 2.0 / (std::exp(2.0 * x) + 1.0);
-    case Activation::kLogistic:
-      return x >= 0.0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (std::exp(x) + 1.0);
-    case Activation::kRelu: return std::max(x, 0.0);
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
-// The network of the NetworkView comment, element by element.
-std::vector<double> HandEvaluate(const NetworkView& net, const std::vector<double>& x) {
-  std::vector<double> z(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    z[i] = (x[i] - net.input_offset[k]) * net.input_scale[k];
-  }
-  for (const DenseLayer& layer : net.layers) {
-    std::vector<double> a(static_cast<std::size_t>(layer.weights.rows()));
-    for (Eigen::Index r = 0; r < layer.weights.rows(); ++r) {
-      double sum = layer.bias[r];
-      for (Eigen::Index c = 0; c < layer.weights.cols(); ++c) {
-        sum += layer.weights(r, c) * z[static_cast<std::size_t>(c)];
-      }
-      a[static_cast<std::size_t>(r)] = HandActivate(layer.activation, sum);
-    }
-    z = a;
-  }
-  std::vector<double> y(z.size());
-  for (std::size_t i = 0; i < z.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    y[i] = z[i] * net.output_scale[k] + net.output_offset[k];
-  }
-  return y;
-}
 
 class NetFactory {
  public:

@@ -5,14 +5,18 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "fdi/config.hpp"
 #include "fdi/error.hpp"
@@ -58,6 +62,29 @@ std::string ConfigErrorOf(F&& action) {
   std::optional<std::string> message = detail::MessageOf<ConfigError>(std::forward<F>(action));
   if (!message) ADD_FAILURE() << "expected a ConfigError";
   return message.value_or("");
+}
+
+/// Mean and sample standard deviation, in two passes.
+struct MeanStd {
+  double mean;
+  double std;
+};
+inline MeanStd TwoPass(const std::vector<double>& x) {
+  double sum = 0.0;
+  for (const double v : x) sum += v;
+  const double mean = sum / static_cast<double>(x.size());
+  double squares = 0.0;
+  for (const double v : x) squares += (v - mean) * (v - mean);
+  return {mean, std::sqrt(squares / static_cast<double>(x.size() - 1))};
+}
+
+/// n draws of N(mean, sigma^2) from a seeded std::mt19937_64.
+inline std::vector<double> Gaussian(std::size_t n, double mean, double sigma, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(mean, sigma);
+  std::vector<double> x(n);
+  for (auto& v : x) v = normal(rng);
+  return x;
 }
 
 /// Creates the stage of `section` in INI `text` (which sets `plugin =`) from the plugins compiled
