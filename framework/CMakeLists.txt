@@ -14,6 +14,9 @@ add_library(fdi SHARED
   src/stage.cpp
 )
 add_library(fdi::fdi ALIAS fdi)
+# detail::TanhAll has an AVX-512 clone, and AVX-512 has FMA: without this, GCC would fuse some of
+# its multiply-adds and the clone would no longer give the bits of the scalar Tanh.
+set_source_files_properties(src/network_view.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(fdi PROPERTIES OUTPUT_NAME fdi VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME fdi)
 target_include_directories(fdi PUBLIC

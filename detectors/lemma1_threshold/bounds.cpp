@@ -64,6 +64,7 @@ Bounder::Bounder(const NetworkView& view, int output, std::vector<int> channels)
   for (const Layer& l : layers_) widest = std::max(widest, l.bias.size());
   const auto n = static_cast<std::size_t>(widest);
   a0_.resize(n);
+  ends_.resize(2 * n);
   z_.resize(n);
   zr_.resize(n);
   next_.resize(n);
@@ -148,9 +149,9 @@ Range Bounder::Box(const double* x, const double* radius) {
   // output weight.
   const Layer& hidden = layers_.front();
   const Eigen::Index q = hidden.bias.size();
-  double* lo = a0_.data();
-  double* hi = next_.data();
-  HiddenBox(x, radius, lo, hi);
+  const double* lo = ends_.data();
+  const double* hi = lo + q;
+  HiddenBox(x, radius);
   Range y{b2_, b2_};
   for (Eigen::Index j = 0; j < q; ++j) {
     const double w = w2_[static_cast<std::size_t>(j)];
@@ -160,23 +161,36 @@ Range Bounder::Box(const double* x, const double* radius) {
   return y;
 }
 
-void Bounder::HiddenBox(const double* x, const double* radius, double* lo, double* hi) {
+void Bounder::HiddenBox(const double* x, const double* radius) {
   // Each neuron at the most negative and most positive pre-activation the perturbation allows
-  // (paper: xi_l = sigma_l(W1 zeta -+ |w1_l^i| delta)); activations monotone.
+  // (paper: xi_l = sigma_l(W1 zeta -+ |w1_l^i| delta)); activations monotone. Both ends in one
+  // array, activated in one pass.
   const Layer& hidden = layers_.front();
   const Eigen::Index q = hidden.bias.size();
+  double* lo = ends_.data();
+  double* hi = lo + q;
+  // Column by column (the weights are column-major), each sum in the order of the inputs.
+  const double* w = hidden.weights.data();
   for (Eigen::Index j = 0; j < q; ++j) {
-    double a = hidden.bias[j];
-    for (Eigen::Index i = 0; i < inputs_; ++i) a += hidden.weights(j, i) * x[i];
-    double spread = 0.0;
-    for (std::size_t c = 0; c < channels_.size(); ++c) {
-      spread += std::abs(hidden.weights(j, channels_[c])) * radius[c];
-    }
+    lo[j] = hidden.bias[j];
+    hi[j] = 0.0;
+  }
+  for (Eigen::Index i = 0; i < inputs_; ++i) {
+    const double xi = x[i];
+    const double* column = w + i * q;
+    for (Eigen::Index j = 0; j < q; ++j) lo[j] += column[j] * xi;
+  }
+  for (std::size_t c = 0; c < channels_.size(); ++c) {
+    const double r = radius[c];
+    const double* column = w + static_cast<Eigen::Index>(channels_[c]) * q;
+    for (Eigen::Index j = 0; j < q; ++j) hi[j] += std::abs(column[j]) * r;
+  }
+  for (Eigen::Index j = 0; j < q; ++j) {
+    const double a = lo[j], spread = hi[j];
     lo[j] = a - spread;
     hi[j] = a + spread;
   }
-  ActivateAll(hidden.activation, lo, q);
-  ActivateAll(hidden.activation, hi, q);
+  ActivateAll(hidden.activation, lo, 2 * q);
 }
 
 Range Bounder::Vertices(const double* x, const double* radius) {
@@ -190,17 +204,19 @@ Range Bounder::Vertices(const double* x, const double* radius) {
                 " vertices are too many to enumerate (at most 2^" +
                 std::to_string(kMaxVertexNeurons) + "). Use box, which gives the same numbers.");
   }
-  double* lo = a0_.data();
-  double* hi = next_.data();
-  HiddenBox(x, radius, lo, hi);
+  HiddenBox(x, radius);
+  const double* ends = ends_.data();  // neuron l: lower end at l, upper at l + q
   const double* w2 = w2_.data();
   const double b2 = b2_;
   Range y{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   const std::uint32_t count = std::uint32_t{1} << q;
   for (std::uint32_t kappa = 0; kappa < count; ++kappa) {
-    // The vertex xi^kappa and its output C W2 xi^kappa.
+    // The vertex xi^kappa and its output C W2 xi^kappa; bit l of kappa picks neuron l's end by
+    // an index, not a branch, so the time does not hang on branch prediction.
     double v = b2;
-    for (Eigen::Index l = 0; l < q; ++l) v += w2[l] * (((kappa >> l) & 1U) != 0 ? hi[l] : lo[l]);
+    for (Eigen::Index l = 0; l < q; ++l) {
+      v += w2[l] * ends[l + static_cast<Eigen::Index>((kappa >> l) & 1U) * q];
+    }
     y.lo = std::min(y.lo, v);
     y.hi = std::max(y.hi, v);
   }

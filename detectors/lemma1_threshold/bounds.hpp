@@ -63,15 +63,16 @@ class Bounder {
 
  private:
   struct Layer {
-    Eigen::MatrixXd weights;  // row-major use through rows
+    Eigen::MatrixXd weights;  // column-major, outputs x inputs
     Eigen::VectorXd bias;
     Activation activation;
   };
   // Interval propagation of the box centre + [-radius, radius] (per perturbed channel).
   Range Propagate(const double* x, const double* centre, const double* radius);
   double EvaluateAt(const double* x, const double* offset);
-  // One hidden layer: the activations at the ends of each neuron's pre-activation interval.
-  void HiddenBox(const double* x, const double* radius, double* lo, double* hi);
+  // One hidden layer: the activations at the ends of each neuron's pre-activation interval, into
+  // ends_ (q lower, then q upper).
+  void HiddenBox(const double* x, const double* radius);
   // One hidden layer, one channel: branch and bound with box and slope enclosures.
   Range Exact1d(const double* x, double radius, double tolerance, ExactStats& stats,
                 std::int64_t max_evaluations);
@@ -86,6 +87,7 @@ class Bounder {
   double b2_ = 0.0;
   // Scratch.
   std::vector<double> a0_, z_, zr_, next_, next_r_, point_;
+  std::vector<double> ends_;
   std::vector<double> pool_;
 };
 

@@ -1,6 +1,12 @@
+// TanhAll instantiates detail::TanhOf on 32- and 64-byte vectors. TanhOf is always inlined, so no
+// such vector crosses a call in a clone without AVX, whatever GCC's ABI note says.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 #include "fdi/network_view.hpp"
 
 #include <cmath>
+#include <cstring>
 
 #include "fdi/error.hpp"
 
@@ -15,6 +21,50 @@ const char* ActivationName(Activation activation) {
   }
   return "?";
 }
+
+namespace detail {
+
+// GCC builds AVX-512, AVX2 and baseline clones and picks one at load (ifunc). This file is built
+// with -ffp-contract=off, so no clone fuses a multiply and an add (AVX-512 could), and each gives
+// the bits of Tanh: the same IEEE operations, in the same order, on more lanes.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define FDI_TANH_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define FDI_TANH_CLONES
+#endif
+
+FDI_TANH_CLONES void TanhAll(double* a, std::ptrdiff_t n) {
+  using Double8 = double __attribute__((vector_size(64)));
+  using Bits8 = std::uint64_t __attribute__((vector_size(64)));
+  using Double4 = double __attribute__((vector_size(32)));
+  using Bits4 = std::uint64_t __attribute__((vector_size(32)));
+  using Double2 = double __attribute__((vector_size(16)));
+  using Bits2 = std::uint64_t __attribute__((vector_size(16)));
+  std::ptrdiff_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    Double8 x;
+    std::memcpy(&x, a + i, sizeof x);
+    const Double8 y = TanhOf<Double8, Bits8>(x);
+    std::memcpy(a + i, &y, sizeof y);
+  }
+  if (i + 4 <= n) {
+    Double4 x;
+    std::memcpy(&x, a + i, sizeof x);
+    const Double4 y = TanhOf<Double4, Bits4>(x);
+    std::memcpy(a + i, &y, sizeof y);
+    i += 4;
+  }
+  if (i + 2 <= n) {
+    Double2 x;
+    std::memcpy(&x, a + i, sizeof x);
+    const Double2 y = TanhOf<Double2, Bits2>(x);
+    std::memcpy(a + i, &y, sizeof y);
+    i += 2;
+  }
+  for (; i < n; ++i) a[i] = Tanh(a[i]);
+}
+
+}  // namespace detail
 
 void NetworkView::Check() const {
   const auto fail = [](const std::string& why) { throw Error("Network view: " + why + "."); };

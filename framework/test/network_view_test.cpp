@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <string>
@@ -134,6 +135,58 @@ TEST(NetworkView, ActivationsAndNames) {
   EXPECT_STREQ(ActivationName(Activation::kTanh), "tanh");
   EXPECT_STREQ(ActivationName(Activation::kLogistic), "logistic");
   EXPECT_STREQ(ActivationName(Activation::kRelu), "relu");
+}
+
+// Tanh against the long-double tanhl, a separate implementation with 11 more bits: within 5e-16
+// relative (absolute below 1e-300, where both are x) over a dense sweep of every range the
+// branch-free form treats alike, from subnormals to beyond the clamp at |x| = 20.
+TEST(NetworkView, TanhIsWithin5e16OfLongDouble) {
+  std::vector<double> xs = {0.0, 1e-310, 1e-300, 1e-20, 1e-9, 0.34657359027997264,
+                            0.34657359027997270, 19.9, 20.0, 20.1, 25.0, 1e6, 1e300};
+  for (int k = 0; k <= 400000; ++k) xs.push_back(-25.0 + 50.0 * k / 400000.0);
+  for (int e = -40; e <= 5; ++e) {
+    for (int m = 1; m < 100; ++m) xs.push_back(std::ldexp(1.0 + m / 100.0, e));
+  }
+  double worst = 0.0;
+  for (const double x0 : xs) {
+    for (const double x : {x0, -x0}) {
+      const long double want = tanhl(static_cast<long double>(x));
+      const long double err = std::fabs(static_cast<long double>(Tanh(x)) - want);
+      const double rel =
+          static_cast<double>(std::fabs(want) > 1e-300L ? err / std::fabs(want) : err);
+      worst = std::max(worst, rel);
+      ASSERT_LE(rel, 5e-16) << "x = " << x;
+    }
+  }
+  char worst_text[32];
+  std::snprintf(worst_text, sizeof worst_text, "%.3g", worst);
+  RecordProperty("worst_relative_error", worst_text);
+  EXPECT_EQ(Tanh(std::numeric_limits<double>::infinity()), 1.0);
+  EXPECT_EQ(Tanh(-std::numeric_limits<double>::infinity()), -1.0);
+  EXPECT_TRUE(std::isnan(Tanh(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_TRUE(std::signbit(Tanh(-0.0)));
+}
+
+// ActivateAll runs tanh in vectors of 8, 4 and 2 and then one at a time (the widths the CPU
+// offers); every length from 0 to 40, so every tail is taken, gives Activate's bits exactly.
+TEST(NetworkView, ActivateAllGivesActivatesBitsForEveryLength) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  for (const Activation activation : kActivations) {
+    for (int n = 0; n <= 40; ++n) {
+      std::vector<double> x(static_cast<std::size_t>(n) + 1);
+      for (double& v : x) v = u(rng);
+      std::vector<double> a = x;
+      const double sentinel = a.back();
+      ActivateAll(activation, a.data(), n);  // not the last element
+      for (int i = 0; i < n; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        ASSERT_EQ(a[k], Activate(activation, x[k]))
+            << ActivationName(activation) << " n = " << n << " i = " << i;
+      }
+      EXPECT_EQ(a.back(), sentinel) << "ActivateAll wrote past n = " << n;
+    }
+  }
 }
 
 // ---- Evaluate --------------------------------------------------------------------------------

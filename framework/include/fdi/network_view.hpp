@@ -26,7 +26,7 @@ namespace detail {
 // Within 5e-16 of the correctly rounded value. Written once for any T, double or a vector of
 // doubles, so the scalar and the vector forms give the same bits.
 template <class T, class I>
-inline T TanhOf(T x) {
+[[gnu::always_inline]] inline T TanhOf(T x) {
   constexpr double kLn2Hi = 0.693147180369123816490, kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
   constexpr std::uint64_t kSign = 0x8000000000000000ULL;
@@ -49,12 +49,10 @@ inline T TanhOf(T x) {
   const T em1 = s * p + (s - 1.0);
   return std::bit_cast<T>(std::bit_cast<I>(-em1 / (2.0 + em1)) | sign);
 }
-using Double2 = double __attribute__((vector_size(16)));
-using Bits2 = std::uint64_t __attribute__((vector_size(16)));
 }  // namespace detail
 
 /// tanh, branch-free, to within 5e-16 relative (see detail::TanhOf); NaN gives NaN. About 8 ns,
-/// against 20 for glibc's; ActivateAll does two in about the time of one.
+/// against 20 for glibc's.
 inline double Tanh(double x) {
   return detail::TanhOf<double, std::uint64_t>(x);
 }
@@ -69,20 +67,19 @@ inline double Activate(Activation activation, double x) {
   return x;
 }
 
-/// Activate on a[0..n) in place; tanh two at a time, with the same bits as Activate.
+namespace detail {
+/// tanh on a[0..n) in place with the bits of Tanh: four at a time where the CPU has AVX2 (chosen
+/// at load), two at a time otherwise.
+FDI_EXPORT void TanhAll(double* a, std::ptrdiff_t n);
+}  // namespace detail
+
+/// Activate on a[0..n) in place, with the same bits as Activate.
 inline void ActivateAll(Activation activation, double* a, std::ptrdiff_t n) {
-  if (activation != Activation::kTanh) {
-    for (std::ptrdiff_t i = 0; i < n; ++i) a[i] = Activate(activation, a[i]);
+  if (activation == Activation::kTanh) {
+    detail::TanhAll(a, n);
     return;
   }
-  std::ptrdiff_t i = 0;
-  for (; i + 2 <= n; i += 2) {
-    detail::Double2 x;
-    std::memcpy(&x, a + i, sizeof x);
-    const detail::Double2 y = detail::TanhOf<detail::Double2, detail::Bits2>(x);
-    std::memcpy(a + i, &y, sizeof y);
-  }
-  for (; i < n; ++i) a[i] = Tanh(a[i]);
+  for (std::ptrdiff_t i = 0; i < n; ++i) a[i] = Activate(activation, a[i]);
 }
 
 /// One dense layer: a = f(W z + b), W is outputs x inputs.
