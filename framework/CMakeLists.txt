@@ -1,5 +1,6 @@
 # The host library: roles, parameters, config, loader, chain, data and metrics.
 add_library(fdi SHARED
+  src/bench.cpp
   src/chain.cpp
   src/channel.cpp
   src/config.cpp
@@ -34,7 +35,8 @@ target_compile_definitions(fdi_abi INTERFACE BOOST_DLL_USE_STD_FS)
 target_compile_features(fdi_abi INTERFACE cxx_std_20)
 target_link_libraries(fdi_abi INTERFACE Eigen3::Eigen Boost::headers nlohmann_json::nlohmann_json
                       ${CMAKE_DL_LIBS})
-target_link_libraries(fdi PUBLIC fdi_abi PRIVATE Boost::program_options fdi_dev_flags)
+find_package(Threads REQUIRED)
+target_link_libraries(fdi PUBLIC fdi_abi PRIVATE Boost::program_options Threads::Threads fdi_dev_flags)
 
 # The command line tool.
 add_executable(fdi_cli

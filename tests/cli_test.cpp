@@ -39,7 +39,7 @@ TEST(Cli, EveryCommandHasHelp) {
     EXPECT_THAT(r.output, HasSubstr("usage: fdi " + std::string(command))) << command;
   }
   EXPECT_EQ(Fdi("--help").status, 0);
-  EXPECT_THAT(Fdi("--help").output, HasSubstr("bench CONFIG..."));
+  EXPECT_THAT(Fdi("--help").output, HasSubstr("bench CAMPAIGN|CONFIG..."));
 }
 
 TEST(Cli, BadUsageExitsTwo) {
@@ -131,6 +131,65 @@ TEST(Cli, TrainRunAndSetOnTheShippedExample) {
   const Result bad_variant = Fdi("bench " + example + " " + model + " --variant wide");
   EXPECT_EQ(bad_variant.status, 2);
   EXPECT_THAT(bad_variant.output, HasSubstr("--variant 'wide': expected NAME:SECTION.KEY=VALUE"));
+}
+
+// bench.csv without its last column, the compute time (a measurement, not a result).
+std::string WithoutTimes(const std::string& csv) {
+  std::string out;
+  std::size_t begin = 0;
+  while (begin < csv.size()) {
+    const std::size_t end = csv.find('\n', begin);
+    const std::string line = csv.substr(begin, end - begin);
+    out += line.substr(0, line.rfind(',')) + "\n";
+    begin = end == std::string::npos ? csv.size() : end + 1;
+  }
+  return out;
+}
+
+TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
+  testing::TempDir dir;
+  const std::string example = std::string(FDI_SOURCE_DIR) + "/examples/synthetic/chain.ini";
+  testing::WriteText(dir / "c.ini", "[campaign]\nname = synth\n[scenarios]\nseeds = 1-5\n"
+                                    "[chain.limits]\nconfig = " + example +
+                                        "\nsweep = threshold.y.k\nvalues = 3 5 8\n"
+                                        "[chain.wide]\nconfig = " + example +
+                                        "\nset = threshold.y.k=1e6\n");
+  const std::string campaign = (dir / "c.ini").string();
+  const Result whole = Fdi("bench " + campaign + " -j 2 -o " + (dir / "whole").string());
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  EXPECT_THAT(whole.output, HasSubstr("| limits@5 | bias | 5 | 5 | 5 | 1 |"));
+  EXPECT_THAT(whole.output, HasSubstr("bench folder: " + (dir / "whole").string()));
+  for (const char* file : {"bench.md", "bench.csv", "bench.json", "curve.csv", "curve.gp",
+                           "delays.csv", "delays.gp", "models/training-1/model.y.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "whole" / file)) << file;
+  }
+  const Result again = Fdi("bench " + campaign + " -o " + (dir / "whole").string());
+  EXPECT_EQ(again.status, 2);
+  EXPECT_THAT(again.output, HasSubstr("exists already; pass --force"));
+
+  for (const char* shard : {"1/2", "2/2"}) {
+    const std::string file = (dir / (std::string("s") + shard[0] + ".json")).string();
+    const Result r = Fdi("bench " + campaign + " -j 1 --shard " + shard + " -o " + file);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("wrote shard " + std::string(shard)));
+  }
+  const Result merged = Fdi("bench merge " + (dir / "s2.json").string() + " " +
+                            (dir / "s1.json").string() + " -o " + (dir / "merged").string());
+  ASSERT_EQ(merged.status, 0) << merged.output;
+  EXPECT_EQ(WithoutTimes(testing::ReadText(dir / "merged/bench.csv")),
+            WithoutTimes(testing::ReadText(dir / "whole/bench.csv")));
+  EXPECT_EQ(testing::ReadText(dir / "merged/curve.csv"), testing::ReadText(dir / "whole/curve.csv"));
+
+  const Result missing = Fdi("bench merge " + (dir / "s1.json").string() + " -o " +
+                             (dir / "m2").string());
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_THAT(missing.output, HasSubstr("the shards miss job 1 of 20"));
+  const Result bad_shard = Fdi("bench " + campaign + " --shard 3/2");
+  EXPECT_EQ(bad_shard.status, 2);
+  EXPECT_THAT(bad_shard.output, HasSubstr("--shard '3/2': expected i/N with 1 <= i <= N"));
+  const Result seeds = Fdi("bench " + campaign + " --seeds 1-3");
+  EXPECT_EQ(seeds.status, 2);
+  EXPECT_THAT(seeds.output, HasSubstr("is a campaign"));
 }
 
 TEST(Cli, SimulateWritesThePlantChannels) {

@@ -10,8 +10,12 @@
 
 #include <boost/program_options.hpp>
 
+#include <unistd.h>
+
+#include "fdi/bench.hpp"
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
+#include "fdi/io.hpp"
 #include "fdi/error.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
@@ -36,7 +40,8 @@ commands:
   simulate CONFIG         run the plant alone; write its channels to a CSV file
   train CONFIG            train the chain's models on the [train] data, save them, calibrate
   run CONFIG              run the whole chain; write traces, events and a summary
-  bench CONFIG...         run chains over several seeds; print one comparison table
+  bench CAMPAIGN|CONFIG... run chains over many scenarios in parallel; print and write one
+                          comparison table, CSV, JSON and plots (merge: join shards)
 
 `fdi COMMAND --help` describes a command's options. Exit status: 0 success, 2 bad usage or
 config, 1 a failure while running.
@@ -256,80 +261,191 @@ int Run(const std::vector<std::string>& args) {
   return kOk;
 }
 
-// Seeds: "1,2,5" or "1-10" or a mix.
-std::vector<std::uint64_t> ParseSeeds(const std::string& text) {
-  std::vector<std::uint64_t> seeds;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string item = fdi::parse::Trim(std::string_view(text).substr(begin, end - begin));
-    const auto dash = item.find('-');
-    const auto a = fdi::parse::Int(item.substr(0, dash));
-    const auto b = dash == std::string::npos ? a : fdi::parse::Int(item.substr(dash + 1));
-    if (!a || !b || *a < 0 || *b < *a || *b - *a > 1000000) {
-      throw fdi::ConfigError("--seeds: '" + item + "' is not a seed or a range such as 1-10.");
-    }
-    for (auto s = *a; s <= *b; ++s) seeds.push_back(static_cast<std::uint64_t>(s));
-    begin = end + 1;
-  }
-  return seeds;
+bool IsCampaign(const std::string& file) {
+  const fdi::Config config = fdi::Config::FromFile(file);
+  return config.Find("campaign") != nullptr || !config.SectionsWithPrefix("chain").empty();
 }
 
-int Bench(const std::vector<std::string>& args) {
-  auto options = CommonOptions();
-  options.add_options()("seeds", po::value<std::string>()->default_value("1-5"),
-                        "seeds to run each chain with: 1-10, or 1,4,9")(
-      "variant", po::value<std::vector<std::string>>(),
-      "NAME:KEY=VALUE[;KEY=VALUE...]: also run each config with these overrides, as the row "
-      "CONFIG/NAME (repeatable)")("configs", po::value<std::vector<std::string>>(),
-                                  "chain configs");
+// "i/N" with 1 <= i <= N.
+std::pair<int, int> ParseShard(const std::string& text) {
+  const auto slash = text.find('/');
+  const auto i = fdi::parse::Int(text.substr(0, slash));
+  const auto n = slash == std::string::npos ? std::nullopt : fdi::parse::Int(text.substr(slash + 1));
+  if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > 100000) {
+    throw fdi::ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
+  }
+  return {static_cast<int>(*i) - 1, static_cast<int>(*n)};
+}
+
+// Prints the table of complete results and writes the report into the run folder, if any.
+void Report(const fdi::BenchResults& results, fdi::RunFolder* run) {
+  fdi::PrintBenchTable(std::cout, fdi::ComputeFigures(results));
+  if (run == nullptr) return;
+  const std::string problem = fdi::WriteBenchReport(results, run->File(""));
+  run->Commit();
+  if (!problem.empty()) std::cerr << "fdi bench: " << problem << "\n";
+  std::cout << "\nbench folder: " << run->target().string() << "\n";
+}
+
+// A folder of its own under the system's temporary folder, removed with everything in it.
+class ScratchFolder {
+ public:
+  ScratchFolder() {
+    std::string pattern = (fs::temp_directory_path() / "fdi-bench-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) {
+      throw fdi::RunError("Cannot create a folder under " + fs::temp_directory_path().string() +
+                          ".");
+    }
+    path_ = pattern;
+  }
+  ~ScratchFolder() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  ScratchFolder(const ScratchFolder&) = delete;
+  ScratchFolder& operator=(const ScratchFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+int Merge(const std::vector<std::string>& args) {
+  po::options_description options("options");
+  options.add_options()("help,h", "describe this command")(
+      "output,o", po::value<std::string>()->default_value(""),
+      "report folder (default: runs/<campaign name>)")("force", "replace an existing folder")(
+      "shards", po::value<std::vector<std::string>>(), "shard files");
   po::positional_options_description positional;
-  positional.add("configs", -1);
+  positional.add("shards", -1);
   const Parsed p = Parse(args, options, positional);
   if (p.help) {
-    PrintHelp("fdi bench CONFIG... [--seeds 1-10] [--variant NAME:KEY=VALUE;...]...",
-              "Runs each chain once per seed, and once per seed for each variant, and prints one "
-              "table of detection rate and median delay per fault type, false alarms per hour "
-              "and blind-time share.",
+    PrintHelp("fdi bench merge SHARD.json... [-o DIR] [--force]",
+              "Joins the shard files of one campaign (written by fdi bench --shard i/N) into the "
+              "report the unsharded run writes: the table, bench.csv, bench.json and the plots. "
+              "Refuses shards of another campaign, and a missing or repeated shard.",
               options);
     return kOk;
   }
-  const auto configs = Strings(p.vm, "configs");
-  if (configs.empty()) throw fdi::ConfigError("usage: fdi bench CONFIG... [--seeds 1-10]");
-  const auto seeds = ParseSeeds(p.vm["seeds"].as<std::string>());
+  const auto files = Strings(p.vm, "shards");
+  if (files.empty()) throw fdi::ConfigError("usage: fdi bench merge SHARD.json... [-o DIR]");
+  std::vector<fdi::BenchResults> shards;
+  for (const auto& file : files) {
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(fdi::ReadTextFile(file));
+    } catch (const nlohmann::json::exception& e) {
+      throw fdi::DataError(file + ": not JSON (" + e.what() + ").");
+    }
+    shards.push_back(fdi::BenchResults::FromJson(json, file));
+  }
+  const fdi::BenchResults merged = fdi::MergeShards(std::move(shards), files);
+  std::string out = p.vm["output"].as<std::string>();
+  if (out.empty()) out = (fs::path("runs") / merged.campaign).string();
+  fdi::RunFolder run(out, p.vm.count("force") > 0);
+  Report(merged, &run);
+  return kOk;
+}
+
+int Bench(const std::vector<std::string>& args) {
+  if (!args.empty() && args.front() == "merge") {
+    return Merge(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  auto options = CommonOptions();
+  options.add_options()("jobs,j", po::value<int>()->default_value(0),
+                        "threads (default 0: every core); results do not depend on it")(
+      "shard", po::value<std::string>(),
+      "i/N: run only every N-th job from the i-th (1 <= i <= N) and write a shard file for "
+      "`fdi bench merge`")("output,o", po::value<std::string>(),
+                           "report folder (campaign default: runs/<name>), or the shard file "
+                           "(default: <name>.shard-i-of-N.json)")(
+      "force", "replace an existing report folder or shard file")(
+      "seeds", po::value<std::string>(), "configs only: seeds to run each chain with (default 1-5)")(
+      "variant", po::value<std::vector<std::string>>(),
+      "configs only: NAME:KEY=VALUE[;KEY=VALUE...]: also run each config with these overrides, "
+      "as the row CONFIG/NAME (repeatable)")("inputs", po::value<std::vector<std::string>>(),
+                                             "a campaign file, or chain configs");
+  po::positional_options_description positional;
+  positional.add("inputs", -1);
+  const Parsed p = Parse(args, options, positional);
+  if (p.help) {
+    PrintHelp("fdi bench CAMPAIGN.ini [-j N] [--shard i/N] [-o DIR]\n"
+              "       fdi bench CONFIG... [--seeds 1-10] [--variant NAME:KEY=VALUE;...]... [-o DIR]\n"
+              "       fdi bench merge SHARD.json... [-o DIR]",
+              "Runs every chain of a campaign on every run of its scenarios, in parallel, and "
+              "prints one table per chain and fault type: detection rate, median and 90th "
+              "percentile delay, isolation accuracy, false alarms per hour, blind-time share and "
+              "compute time per sample. A campaign writes the folder: bench.md, bench.csv, "
+              "bench.json (with provenance), curve.csv/.png (detection rate against false alarms "
+              "per hour, per swept chain) and delays.csv/.png. Given chain configs instead, runs "
+              "each on its own scenario with each seed. A progress bar shows on a terminal.",
+              options);
+    return kOk;
+  }
+  const auto inputs = Strings(p.vm, "inputs");
+  if (inputs.empty()) {
+    throw fdi::ConfigError("usage: fdi bench CAMPAIGN.ini [-j N] or fdi bench CONFIG... [--seeds 1-10]");
+  }
+  const bool campaign_mode = inputs.size() == 1 && IsCampaign(inputs.front());
+  if (campaign_mode && (p.vm.count("seeds") || p.vm.count("variant"))) {
+    throw fdi::ConfigError(inputs.front() +
+                           " is a campaign: its runs and chains are in the file, not in --seeds "
+                           "or --variant.");
+  }
+  const fdi::Campaign campaign =
+      campaign_mode
+          ? fdi::Campaign::FromFile(inputs.front(), Strings(p.vm, "set"))
+          : fdi::Campaign::FromConfigs(
+                inputs, Strings(p.vm, "variant"),
+                fdi::ParseSeeds(p.vm.count("seeds") ? p.vm["seeds"].as<std::string>() : "1-5",
+                                "--seeds"),
+                Strings(p.vm, "set"));
+  const int jobs = p.vm["jobs"].as<int>();
+  if (jobs < 0) throw fdi::ConfigError("--jobs " + std::to_string(jobs) + ": expected 0 or more.");
+  fdi::BenchOptions options_run;
+  options_run.threads = jobs;
+  options_run.progress = isatty(fileno(stderr)) != 0;
+  if (p.vm.count("shard")) {
+    std::tie(options_run.shard_index, options_run.shard_count) =
+        ParseShard(p.vm["shard"].as<std::string>());
+  }
+  const bool force = p.vm.count("force") > 0;
+  const bool sharded = p.vm.count("shard") > 0;
+  fs::path out;
+  if (p.vm.count("output")) {
+    out = p.vm["output"].as<std::string>();
+  } else if (sharded) {
+    out = campaign.name + ".shard-" + std::to_string(options_run.shard_index + 1) + "-of-" +
+          std::to_string(options_run.shard_count) + ".json";
+  } else if (campaign_mode) {
+    out = fs::path("runs") / campaign.name;
+  }
   const fdi::PluginLoader loader(Strings(p.vm, "plugin-path"));
-  std::vector<fdi::BenchRow> rows;
-  // A variant is a name and overrides applied after --set.
-  std::vector<std::pair<std::string, std::vector<std::string>>> variants{{"", {}}};
-  for (const auto& text : Strings(p.vm, "variant")) {
-    const auto colon = text.find(':');
-    std::vector<std::string> overrides;
-    if (colon != std::string::npos) {
-      for (std::size_t begin = colon + 1; begin <= text.size();) {
-        const auto end = std::min(text.find(';', begin), text.size());
-        if (end > begin) overrides.push_back(text.substr(begin, end - begin));
-        begin = end + 1;
-      }
+  if (sharded) {
+    std::error_code ec;
+    if (fs::exists(out, ec) && !force) {
+      throw fdi::ConfigError("'" + out.string() +
+                             "' exists already; pass --force to replace it, or -o to pick another.");
     }
-    if (colon == 0 || colon == std::string::npos || overrides.empty()) {
-      throw fdi::ConfigError("--variant '" + text +
-                             "': expected NAME:SECTION.KEY=VALUE[;SECTION.KEY=VALUE...].");
-    }
-    variants.emplace_back(text.substr(0, colon), std::move(overrides));
+    const ScratchFolder models;  // a shard's models are not kept
+    options_run.models_folder = models.path();
+    const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, std::cerr);
+    fdi::WriteFileAtomically(out, results.ToJson().dump(1) + "\n");
+    std::cout << "wrote shard " << options_run.shard_index + 1 << "/" << options_run.shard_count
+              << " (" << results.jobs.size() << " of " << campaign.jobs() << " runs) to "
+              << out.string() << "\n";
+    return kOk;
   }
-  for (const auto& file : configs) {
-    for (const auto& [name, overrides] : variants) {
-      fdi::Config config = LoadConfig(p.vm, file);
-      for (const auto& assignment : overrides) config.Override(assignment);
-      const auto chain = fdi::Chain::Build(config, loader);
-      // The chain trains nothing here: models load from their files (train the config first).
-      const std::string stem = fs::path(file).stem().string();
-      fdi::BenchRow row{name.empty() ? stem : stem + "/" + name, {}};
-      for (const auto seed : seeds) row.runs.push_back(chain->Run(seed));
-      rows.push_back(std::move(row));
-    }
+  if (out.empty()) {
+    const ScratchFolder models;
+    options_run.models_folder = models.path();
+    Report(fdi::RunCampaign(campaign, loader, options_run, std::cerr), nullptr);
+    return kOk;
   }
-  fdi::PrintBenchTable(std::cout, rows);
+  // The report folder is written whole at the end; the trained models go into its models/.
+  fdi::RunFolder run(out, force);
+  options_run.models_folder = run.File("models");
+  Report(fdi::RunCampaign(campaign, loader, options_run, std::cerr), &run);
   return kOk;
 }
 

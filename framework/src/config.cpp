@@ -48,6 +48,11 @@ Config Config::FromFile(const fs::path& file) {
 }
 
 Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir) {
+  return FromText(text, name, base_dir, 0);
+}
+
+Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir,
+                        int depth) {
   Config config;
   config.name_ = name;
   config.base_dir_ = base_dir;
@@ -132,7 +137,71 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
                                     option.value.empty() ? "" : parse::Trim(option.value.front()),
                                     name + ":" + std::to_string(line_number), base_dir});
   }
+  config.Include(depth);
   return config;
+}
+
+void Config::Include(int depth) {
+  const ConfigSection* own = Find("config");
+  if (own == nullptr) return;
+  const ConfigSection section = *own;
+  std::erase_if(sections_, [](const ConfigSection& s) { return s.name == "config"; });
+  const ConfigEntry* include = nullptr;
+  std::vector<const ConfigEntry*> drops;
+  for (const auto& entry : section.entries) {
+    if (entry.key == "include") {
+      if (include != nullptr) {
+        throw ConfigError(entry.origin + ": [config] sets 'include' twice (first at " +
+                          include->origin + "); a config includes one other.");
+      }
+      include = &entry;
+    } else if (entry.key == "drop") {
+      drops.push_back(&entry);
+    } else {
+      throw ConfigError(entry.origin + ": [config] has no key '" + entry.key +
+                        "'. Its keys are: include drop.");
+    }
+  }
+  if (include == nullptr) {
+    if (!drops.empty()) {
+      throw ConfigError(drops.front()->origin + ": [config] 'drop' needs 'include = FILE'.");
+    }
+    return;
+  }
+  constexpr int kMaxDepth = 16;
+  if (depth >= kMaxDepth) {
+    throw ConfigError(include->origin + ": [config] include = '" + include->value +
+                      "': more than " + std::to_string(kMaxDepth) +
+                      " nested includes (does a config include itself?).");
+  }
+  const fs::path file = (include->base_dir / fs::path(include->value)).lexically_normal();
+  std::string text;
+  try {
+    text = ReadTextFile(file);
+  } catch (const DataError&) {
+    throw ConfigError(include->origin + ": [config] include = '" + include->value +
+                      "': cannot read '" + file.string() + "'.");
+  }
+  Config base = FromText(text, file.string(), file.parent_path(), depth + 1);
+  for (const ConfigEntry* drop : drops) {
+    for (const auto& name : parse::Words(drop->value)) {
+      if (base.Find(name) == nullptr) {
+        throw ConfigError(drop->origin + ": [config] drop = '" + drop->value + "': '" +
+                          file.string() + "' has no section [" + name + "].");
+      }
+      std::erase_if(base.sections_, [&](const ConfigSection& s) { return s.name == name; });
+    }
+  }
+  // This file's keys replace the included file's, key by key; its new sections follow.
+  for (const auto& mine : sections_) {
+    ConfigSection& into = base.Section(mine.name, mine.origin);
+    std::erase_if(into.entries, [&](const ConfigEntry& e) {
+      return std::any_of(mine.entries.begin(), mine.entries.end(),
+                         [&](const ConfigEntry& m) { return m.key == e.key; });
+    });
+    into.entries.insert(into.entries.end(), mine.entries.begin(), mine.entries.end());
+  }
+  sections_ = std::move(base.sections_);
 }
 
 ConfigSection& Config::Section(const std::string& name, const std::string& origin) {

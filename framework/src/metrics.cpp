@@ -39,6 +39,32 @@ nlohmann::json MetricsSummary::ToJson() const {
   return out;
 }
 
+MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json) {
+  MetricsSummary m;
+  for (const auto& item : json.at("episodes")) {
+    EpisodeResult e;
+    e.fault = item.at("fault").get<std::string>();
+    e.start_s = item.at("start_s").get<double>();
+    e.end_s = item.at("end_s").get<double>();
+    e.detected = item.at("detected").get<bool>();
+    e.delay_s = e.detected ? item.at("delay_s").get<double>() : 0.0;
+    e.isolated_as = item.at("isolated_as").is_null() ? "" : item.at("isolated_as").get<std::string>();
+    m.episodes.push_back(std::move(e));
+  }
+  m.ground_truth = json.at("ground_truth").get<bool>();
+  m.samples = json.at("samples").get<std::int64_t>();
+  m.seconds_per_sample = json.at("seconds_per_sample").get<double>();
+  m.duration_s = json.at("duration_s").get<double>();
+  m.alarms = json.at("alarms").get<std::int64_t>();
+  m.false_alarms = json.at("false_alarms").get<std::int64_t>();
+  m.false_alarms_per_hour = json.at("false_alarms_per_hour").get<double>();
+  m.fault_free_s = json.at("fault_free_s").get<double>();
+  m.alarm_time_fault_free_s = json.at("alarm_time_fault_free_s").get<double>();
+  m.blind_time_s = json.at("blind_time_s").get<double>();
+  m.warmup_s = json.at("warmup_s").get<double>();
+  return m;
+}
+
 MetricsAccumulator::MetricsAccumulator(std::vector<std::string> faults,
                                        std::vector<std::string> labels, double sample_period,
                                        double grace_s)

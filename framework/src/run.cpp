@@ -103,12 +103,6 @@ std::string Number(double value, int precision = 3) {
   return text.str();
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
 }  // namespace
 
 void PrintDetectionTable(std::ostream& out, const MetricsSummary& m) {
@@ -124,59 +118,6 @@ void PrintDetectionTable(std::ostream& out, const MetricsSummary& m) {
       << " fault-free hours (" << Number(m.false_alarms_per_hour)
       << " per hour); alarms in all: " << m.alarms << "; blind time: " << Number(m.blind_time_s, 6)
       << " s of " << Number(m.duration_s, 6) << " s\n";
-}
-
-void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
-  out << "| chain | fault | runs | episodes | detected | detection rate | median delay [s] | "
-         "false alarms | false alarms / h | blind share | us / sample |\n"
-      << "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
-  for (const auto& row : rows) {
-    // Chain-wide figures, then one line per fault type (in order of first appearance).
-    std::int64_t false_alarms = 0, samples = 0;
-    double fault_free = 0.0, blind = 0.0, duration = 0.0, compute = 0.0;
-    std::vector<std::string> faults;
-    for (const auto& run : row.runs) {
-      const MetricsSummary& m = run.metrics;
-      for (const auto& e : m.episodes) {
-        if (std::find(faults.begin(), faults.end(), e.fault) == faults.end()) {
-          faults.push_back(e.fault);
-        }
-      }
-      false_alarms += m.false_alarms;
-      fault_free += m.fault_free_s;
-      blind += m.blind_time_s;
-      duration += m.duration_s;
-      samples += m.samples;
-      compute += run.compute_seconds;
-    }
-    const std::string chain_figures =
-        std::to_string(false_alarms) + " | " +
-        (fault_free > 0 ? Number(static_cast<double>(false_alarms) / (fault_free / 3600.0)) : "-") +
-        " | " + (duration > 0 ? Number(blind / duration) : "-") + " | " +
-        (samples > 0 ? Number(1e6 * compute / static_cast<double>(samples)) : "-") + " |\n";
-    if (faults.empty()) {
-      out << "| " << row.chain << " | - | " << row.runs.size() << " | 0 | 0 | - | - | "
-          << chain_figures;
-    }
-    for (const auto& fault : faults) {
-      std::int64_t episodes = 0, detected = 0;
-      std::vector<double> delays;
-      for (const auto& run : row.runs) {
-        for (const auto& e : run.metrics.episodes) {
-          if (e.fault != fault) continue;
-          ++episodes;
-          if (e.detected) {
-            ++detected;
-            delays.push_back(e.delay_s);
-          }
-        }
-      }
-      out << "| " << row.chain << " | " << fault << " | " << row.runs.size() << " | " << episodes
-          << " | " << detected << " | "
-          << Number(static_cast<double>(detected) / static_cast<double>(episodes)) << " | "
-          << (delays.empty() ? "-" : Number(Median(delays), 6)) << " | " << chain_figures;
-    }
-  }
 }
 
 }  // namespace fdi

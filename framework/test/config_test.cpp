@@ -203,6 +203,87 @@ TEST(Config, FromFileOfMissingFileIsConfigErrorNamingIt) {
   EXPECT_THAT(m, HasSubstr(file.string()));
 }
 
+// ---- [config] include and drop ----------------------------------------------------------------
+
+TEST(Config, IncludeMergesKeyByKeyKeepingEachFilesFolder) {
+  TempDir dir;
+  fs::create_directories(dir / "base");
+  fs::create_directories(dir / "mine");
+  WriteText(dir / "base/chain.ini",
+            "[model.speed]\nplugin = mlp\nhidden = 10\nfile = models/m.json\ninputs = a\n"
+            "[threshold.speed]\nplugin = lemma1_threshold\n[test.speed]\nthreshold = x\n"
+            "[data.a]\nscenario = s1.ini\nscenario = s2.ini\n");
+  WriteText(dir / "mine/bench.ini",
+            "[config]\ninclude = ../base/chain.ini\ndrop = threshold.speed test.speed\n"
+            "[model.speed]\nhidden = 12\n[data.a]\nscenario = t.ini\n"
+            "[detector.fixed]\nplugin = fixed_threshold\n");
+  const Config c = Config::FromFile(dir / "mine/bench.ini");
+  EXPECT_EQ(c.Find("config"), nullptr);
+  EXPECT_EQ(c.Find("threshold.speed"), nullptr);
+  EXPECT_EQ(c.Find("test.speed"), nullptr);
+  EXPECT_EQ(c.Value("model.speed", "plugin"), "mlp");
+  EXPECT_EQ(c.Value("model.speed", "hidden"), "12");
+  EXPECT_EQ(c.Value("detector.fixed", "plugin"), "fixed_threshold");
+  // Relative paths stay relative to the file that wrote them; origins name it.
+  const ConfigSection* model = c.Find("model.speed");
+  ASSERT_NE(model, nullptr);
+  int hidden = 0;
+  for (const auto& e : model->entries) {
+    if (e.key == "file") {
+      EXPECT_EQ(e.base_dir, (dir / "base").lexically_normal());
+      EXPECT_EQ(e.origin, (dir / "base/chain.ini").lexically_normal().string() + ":4");
+    }
+    if (e.key == "hidden") {
+      ++hidden;
+      EXPECT_EQ(e.base_dir, dir / "mine");
+      EXPECT_EQ(e.origin, (dir / "mine/bench.ini").string() + ":5");
+    }
+  }
+  EXPECT_EQ(hidden, 1);
+  // A repeatable key is replaced as a whole.
+  const ConfigSection* data = c.Find("data.a");
+  ASSERT_NE(data, nullptr);
+  ASSERT_EQ(data->entries.size(), 1u);
+  EXPECT_EQ(data->entries[0].value, "t.ini");
+  // Included sections keep their order; new ones follow.
+  std::vector<std::string> names;
+  for (const auto& section : c.sections()) names.push_back(section.name);
+  EXPECT_THAT(names, ElementsAre("model.speed", "data.a", "detector.fixed"));
+}
+
+TEST(Config, IncludeNestsAndItsErrorsNameFileLineAndValue) {
+  TempDir dir;
+  WriteText(dir / "a.ini", "[run]\nseed = 1\ngrace = 5\n");
+  WriteText(dir / "b.ini", "[config]\ninclude = a.ini\n[run]\nseed = 2\n");
+  WriteText(dir / "c.ini", "[config]\ninclude = b.ini\n[run]\ngrace = 9\n");
+  const Config c = Config::FromFile(dir / "c.ini");
+  EXPECT_EQ(c.Value("run", "seed"), "2");
+  EXPECT_EQ(c.Value("run", "grace"), "9");
+
+  WriteText(dir / "missing.ini", "[config]\ninclude = nowhere.ini\n");
+  std::string m = ConfigErrorOf([&] { Config::FromFile(dir / "missing.ini"); });
+  EXPECT_THAT(m, HasSubstr("missing.ini:2"));
+  EXPECT_THAT(m, HasSubstr("nowhere.ini"));
+
+  WriteText(dir / "self.ini", "[config]\ninclude = self.ini\n");
+  m = ConfigErrorOf([&] { Config::FromFile(dir / "self.ini"); });
+  EXPECT_THAT(m, HasSubstr("nested includes"));
+
+  WriteText(dir / "drop.ini", "[config]\ninclude = a.ini\ndrop = run model.x\n");
+  m = ConfigErrorOf([&] { Config::FromFile(dir / "drop.ini"); });
+  EXPECT_THAT(m, HasSubstr("drop.ini:3"));
+  EXPECT_THAT(m, HasSubstr("[model.x]"));
+
+  WriteText(dir / "key.ini", "[config]\ninclude = a.ini\nextends = a.ini\n");
+  m = ConfigErrorOf([&] { Config::FromFile(dir / "key.ini"); });
+  EXPECT_THAT(m, HasSubstr("key.ini:3"));
+  EXPECT_THAT(m, HasSubstr("'extends'"));
+
+  WriteText(dir / "lone.ini", "[config]\ndrop = run\n");
+  m = ConfigErrorOf([&] { Config::FromFile(dir / "lone.ini"); });
+  EXPECT_THAT(m, HasSubstr("needs 'include"));
+}
+
 // ---- Override -------------------------------------------------------------------------------
 
 TEST(Config, OverrideReplacesExistingValue) {

@@ -27,6 +27,11 @@ struct ConfigSection {
 /// An INI config read with Boost.Program_options: one section per stage instance (`[model.speed]`),
 /// `plugin =` plus that plugin's parameters; framework sections `[run]`, `[train]`, `[test.*]`,
 /// `[data.*]`. Keep it syntax-only: what keys mean is checked by Resolve against a schema.
+///
+/// `[config] include = FILE` builds on another config: its sections come first, `drop = SECTION
+/// ...` removes some of them, and each key this file sets replaces that key of the included
+/// section (a repeatable key's values all at once); this file's other sections are added.
+/// Relative paths keep the folder of the file they are written in.
 class FDI_EXPORT Config {
  public:
   /// Reads a file; a line that is neither `[section]`, `key = value`, blank nor a `#` comment, a
@@ -51,6 +56,10 @@ class FDI_EXPORT Config {
   std::string Origin(std::string_view section) const;
 
  private:
+  static Config FromText(std::string_view text, const std::string& name,
+                         const std::filesystem::path& base_dir, int depth);
+  // Applies and removes the [config] section (include, drop).
+  void Include(int depth);
   ConfigSection& Section(const std::string& name, const std::string& origin);
 
   std::string name_;

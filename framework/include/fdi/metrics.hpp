@@ -38,6 +38,8 @@ struct FDI_EXPORT MetricsSummary {
   double warmup_s = 0.0;      // time before decisions start (delay taps filling)
 
   nlohmann::json ToJson() const;
+  /// Reads what ToJson wrote; nlohmann::json::exception on a missing or mistyped field.
+  static MetricsSummary FromJson(const nlohmann::json& json);
 };
 
 /// Accumulates the metrics sample by sample, in constant memory per episode.

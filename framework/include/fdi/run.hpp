@@ -31,15 +31,4 @@ FDI_EXPORT std::int64_t SimulateToCsv(Plant& plant, const std::filesystem::path&
 /// Prints the detection table of one run (episodes, false alarms, blind time) as markdown.
 FDI_EXPORT void PrintDetectionTable(std::ostream& out, const MetricsSummary& metrics);
 
-/// One row of a bench table: a chain over several seeds.
-struct BenchRow {
-  std::string chain;
-  std::vector<RunResult> runs;
-};
-
-/// Prints the comparison table of `fdi bench` as markdown: per chain and fault type, runs,
-/// episodes, detection rate, median delay; per chain, false alarms (and per hour), blind-time
-/// share, compute time per sample.
-FDI_EXPORT void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows);
-
 }  // namespace fdi

@@ -1,0 +1,145 @@
+#pragma once
+
+// `fdi bench`: campaigns of many chains over many scenarios, run in parallel, sharded, merged and
+// reported (markdown, CSV, JSON, gnuplot).
+
+#include <cstdint>
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/export.hpp"
+
+namespace fdi {
+
+class PluginLoader;
+
+/// One chain of a campaign: a config with its overrides applied. A swept chain gives one
+/// BenchChain per value, named `FAMILY@VALUE`.
+struct BenchChain {
+  std::string name;
+  std::string family;       // the [chain.NAME] it comes from
+  std::string sweep_key;    // "" when not swept
+  std::string sweep_value;  // the value of sweep_key at this point
+  Config config;
+};
+
+/// One run: a scenario file (the plant's `scenario`, or the chain's own when empty) and a seed.
+struct BenchRun {
+  std::filesystem::path scenario;
+  std::uint64_t seed = 0;
+};
+
+/// What to compare: chains x runs. Job j runs chain j / runs.size() on run j % runs.size().
+struct FDI_EXPORT Campaign {
+  std::string name;
+  std::vector<BenchChain> chains;
+  std::vector<BenchRun> runs;
+  bool train = false;  // train the chains' models before the runs (once per distinct training)
+  std::string target;  // the fault the curve and the delay plot show ("" = the first listed)
+
+  /// Reads a campaign file ([campaign], [generator], [scenarios], [chain.NAME]); `sets` are
+  /// `--set` overrides applied to every chain. Errors are ConfigError naming file:line and key.
+  static Campaign FromFile(const std::filesystem::path& file, const std::vector<std::string>& sets);
+  /// The campaign of `fdi bench CONFIG... --seeds S --variant V`: each config and each variant
+  /// of it, on its own scenario, with each seed.
+  static Campaign FromConfigs(const std::vector<std::string>& files,
+                              const std::vector<std::string>& variants,
+                              const std::vector<std::uint64_t>& seeds,
+                              const std::vector<std::string>& sets);
+
+  std::int64_t jobs() const {
+    return static_cast<std::int64_t>(chains.size()) * static_cast<std::int64_t>(runs.size());
+  }
+  /// A digest of everything that decides the results (chains' configs, runs, training), which
+  /// shards must share to be merged.
+  std::string Digest() const;
+};
+
+/// Seeds: "1,2,5" or "1-10" or a mix. `what` names the key or option in the error.
+FDI_EXPORT std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string& what);
+
+struct BenchOptions {
+  int threads = 0;  // 0: every core
+  int shard_index = 0;
+  int shard_count = 1;
+  bool progress = false;                // a progress bar on stderr
+  std::filesystem::path models_folder;  // where training writes its models (with train)
+};
+
+/// What a chain is, as the report needs it (from its first build).
+struct BenchChainInfo {
+  std::string name, family, sweep_key, sweep_value;
+  std::vector<std::string> faults;  // the faults its tests indicate, in order
+  nlohmann::json plugins;           // name -> version
+  std::string config;               // the resolved config, as INI
+};
+
+/// The results of a campaign, or of one shard of it: one RunResult per job it ran.
+struct FDI_EXPORT BenchResults {
+  std::string campaign;
+  std::string digest;
+  int shard_index = 0;
+  int shard_count = 1;
+  std::vector<BenchChainInfo> chains;
+  std::vector<BenchRun> runs;
+  std::string target;
+  std::vector<std::int64_t> jobs;  // job numbers, ascending
+  std::vector<RunResult> results;  // results[i] is job jobs[i]
+  nlohmann::json provenance;       // host, fdi version, threads, training
+
+  nlohmann::json ToJson() const;
+  /// Reads what ToJson wrote; errors name `origin` and what is wrong.
+  static BenchResults FromJson(const nlohmann::json& json, const std::string& origin);
+};
+
+/// Runs the campaign's jobs (those of the shard) on `options.threads` threads. Each thread builds
+/// its own chains; a job's result depends only on its chain and run, so any thread count gives
+/// the same results (not the same compute times).
+FDI_EXPORT BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
+                                    const BenchOptions& options, std::ostream& log);
+
+/// Joins shards of one campaign: same digest, every job exactly once.
+FDI_EXPORT BenchResults MergeShards(std::vector<BenchResults> shards,
+                                    const std::vector<std::string>& origins);
+
+/// The figures of one chain for one fault type, over all its runs.
+struct BenchFigures {
+  std::string chain;
+  std::string fault;  // "" for a chain that met no fault
+  std::int64_t runs = 0;
+  std::int64_t episodes = 0;
+  std::int64_t detected = 0;
+  double detection_rate = 0.0;
+  double median_delay_s = 0.0;  // NaN without a detection
+  double p90_delay_s = 0.0;     // linear interpolation between order statistics; NaN without one
+  double isolation_accuracy = 0.0;  // detected episodes isolated as their own fault; NaN if none
+  std::int64_t false_alarms = 0;
+  double fault_free_h = 0.0;
+  double false_alarms_per_hour = 0.0;  // NaN without fault-free time
+  double blind_share = 0.0;            // share of the run time with a gate closed
+  double us_per_sample = 0.0;          // compute time (a measurement: varies run to run)
+};
+
+/// Per chain and fault type (faults in order of first appearance), from complete results.
+FDI_EXPORT std::vector<BenchFigures> ComputeFigures(const BenchResults& results);
+
+/// The q-quantile of `values` by linear interpolation between order statistics (numpy's
+/// default); NaN for no values.
+FDI_EXPORT double Quantile(std::vector<double> values, double q);
+
+/// Prints the comparison table as markdown.
+FDI_EXPORT void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures);
+
+/// Writes bench.md, bench.csv, bench.json, curve.csv, delays.csv, their gnuplot scripts and,
+/// when gnuplot is found, curve.png and delays.png into `folder` (which exists). Returns what
+/// it could not do (no gnuplot), or "".
+FDI_EXPORT std::string WriteBenchReport(const BenchResults& results,
+                                        const std::filesystem::path& folder);
+
+}  // namespace fdi
