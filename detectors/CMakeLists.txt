@@ -1,4 +1,8 @@
 add_subdirectory(adaptive_cusum)
+add_subdirectory(always_alarm)
 add_subdirectory(fixed_threshold)
+add_subdirectory(glr)
 add_subdirectory(lemma1_threshold)
+add_subdirectory(never_alarm)
+add_subdirectory(page_hinkley)
 add_subdirectory(two_sided_cusum)

@@ -1,0 +1,2 @@
+fdi_add_plugin(always_alarm SOURCES always_alarm.cpp)
+fdi_add_plugin_test(always_alarm SOURCES always_alarm_test.cpp)

@@ -1,0 +1,145 @@
+// glr: the window-limited generalised likelihood ratio test for a change in the mean of a
+// Gaussian channel with known in-control mean mu0 and standard deviation sigma (Willsky and Jones
+// 1976; Basseville and Nikiforov 1993, sect. 2.4.3; the window after Lai 1995). The change time j
+// and the new mean are unknown; maximising the log-likelihood ratio over the new mean gives the
+// sample mean of x_j..x_k, and over j in the last W samples
+//
+//   g_k = max_{k-W < j <= k} (k - j + 1) (mean(x_j..x_k) - mu0)^2 / (2 sigma^2)
+//       = max_{1 <= n <= min(W, N_k)} S_n^2 / (2 sigma^2 n),   S_n = sum of the last n (x_i - mu0),
+//
+// N_k being the samples seen since Reset (or restart). Active while g_k > h. The last W values of
+// x - mu0 are kept in a ring, and each sample adds them up again from the newest backward, so the
+// S_n are exact sums of at most W terms (O(W) a sample, no running sum to drift over a long run,
+// and an outlier leaves no trace once it is out of the window). mu0 and sigma are `target` and
+// `sigma`, or the mean and standard deviation of the channel on fault-free data. With `restart`,
+// the window empties after each detection.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fdi/plugin.hpp"
+#include "fdi/running_stats.hpp"
+
+namespace fdi::plugins {
+
+class Glr final : public ChangeDetector {
+ public:
+  static void DeclareParams(ParamSchema& s) {
+    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
+    s.Optional("target", ParamType::kDouble, "input unit",
+               "In-control mean mu0 (default: its mean on fault-free data)");
+    s.Optional("sigma", ParamType::kDouble, "input unit",
+               "In-control standard deviation (> 0; default: its value on fault-free data)");
+    s.Add("window", 100, "samples", "Change times considered: the last W samples").Min(1).Max(1e6);
+    s.Add("threshold", 10.0, "1", "Alarm threshold h on the log-likelihood ratio g").Min(1e-12);
+    s.Add("restart", false, "", "Empty the window after each detection");
+  }
+
+  explicit Glr(const Params& p)
+      : ChangeDetector(p),
+        window_(static_cast<std::size_t>(p.GetInt("window"))),
+        threshold_(p.GetDouble("threshold")),
+        restart_(p.GetBool("restart")),
+        ring_(window_, 0.0),
+        inv_n_(window_) {
+    DeclareInput(p.GetString("input"));
+    DeclareOutput(section() + ".g");
+    for (std::size_t n = 1; n <= window_; ++n) inv_n_[n - 1] = 1.0 / static_cast<double>(n);
+    if (p.Has("target")) {
+      mu0_ = p.GetDouble("target");
+      have_target_ = true;
+    }
+    if (p.Has("sigma")) {
+      sigma_ = p.GetDouble("sigma");
+      if (!(sigma_ > 0.0)) {
+        throw ConfigError(Who() + ": key 'sigma' = '" + p.values().at("sigma").front() +
+                          "' is not valid: expected a number > 0.");
+      }
+      have_sigma_ = true;
+      inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
+    }
+    calibrated_ = have_target_ && have_sigma_;
+  }
+
+ private:
+  std::string Who() const { return "[" + section() + "] (plugin glr)"; }
+
+  void DoReset() override {
+    next_ = 0;
+    count_ = 0;
+  }
+
+  bool DoUpdate(std::span<const double> in, std::span<double> out) override {
+    FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
+    ring_[next_] = in[0] - mu0_;
+    next_ = next_ + 1 == window_ ? 0 : next_ + 1;
+    count_ = std::min(count_ + 1, window_);
+    // S_n over the last n samples, newest first: n = 1 is ring_[next_ - 1].
+    double sum = 0.0;
+    double best = 0.0;
+    std::size_t i = next_;
+    for (std::size_t n = 0; n < count_; ++n) {
+      i = (i == 0 ? window_ : i) - 1;
+      sum += ring_[i];
+      best = std::max(best, sum * sum * inv_n_[n]);
+    }
+    const double g = best * inv_two_variance_;
+    out[1] = g;
+    const bool active = g > threshold_;
+    if (active && restart_) DoReset();
+    return active;
+  }
+
+  bool DoNeedsCalibration() const override { return !calibrated_; }
+  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
+  void DoFinishCalibration() override {
+    if (stats_.count() < 2) {
+      throw Error(Who() + ": calibration saw " + std::to_string(stats_.count()) +
+                  " fault-free samples; it needs at least 2.");
+    }
+    if (!have_sigma_) {
+      if (!(stats_.stddev() > 0.0)) {
+        throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0); " +
+                    "set sigma.");
+      }
+      sigma_ = stats_.stddev();
+      inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
+    }
+    if (!have_target_) mu0_ = stats_.mean();
+    calibrated_ = true;
+    DoReset();
+  }
+  nlohmann::json DoCalibration() const override {
+    if (stats_.count() == 0) return {};
+    return {{"samples", stats_.count()},
+            {"mean", stats_.mean()},
+            {"stddev", stats_.stddev()},
+            {"mu0", mu0_},
+            {"sigma", sigma_}};
+  }
+
+  std::size_t window_;
+  double threshold_;
+  bool restart_;
+  bool have_target_ = false;
+  bool have_sigma_ = false;
+  bool calibrated_ = false;
+  double mu0_ = 0.0;
+  double sigma_ = 0.0;
+  double inv_two_variance_ = 0.0;
+  // Run state: the last min(W, N_k) values of x - mu0, in a ring whose next slot is next_.
+  std::vector<double> ring_;
+  std::size_t next_ = 0;
+  std::size_t count_ = 0;
+  std::vector<double> inv_n_;  // 1 / n for n = 1..W
+  RunningStats stats_;
+};
+
+}  // namespace fdi::plugins
+
+FDI_PLUGIN(fdi::plugins::Glr, "1.0.0",
+           "Window-limited GLR for a change in mean of a Gaussian channel (window, threshold)")

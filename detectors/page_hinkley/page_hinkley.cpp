@@ -1,0 +1,135 @@
+// page_hinkley: the two-sided Page-Hinkley test for a change in the mean of one channel
+// (Hinkley 1971; Basseville and Nikiforov 1993, sect. 2.2). With s_i = x_i - mu0 - delta and
+// t_i = -(x_i - mu0) - delta, over the samples i = 1..k since the last Reset (or restart):
+//
+//   U_k = sum_{i<=k} s_i,   ph+_k = U_k - min_{1<=i<=k} U_i         (an increase)
+//   V_k = sum_{i<=k} t_i,   ph-_k = V_k - min_{1<=i<=k} V_i         (a decrease)
+//
+// active while max(ph+, ph-) > lambda. Since min_{1<=i<=k} U_i = min(min_{i<k} U_i, U_k),
+//
+//   ph+_1 = 0,   ph+_k = max(0, ph+_{k-1} + s_k)  (k >= 2),
+//
+// which is Page's CUSUM recursion g_k = max(0, g_{k-1} + s_k) started at g_1 = 0 instead of
+// g_0 = 0 (two_sided_cusum). That recursion is what is computed: it equals U_k - min U_i in exact
+// arithmetic, and unlike U_k, which falls by about delta a sample in control, it stays bounded, so
+// no cancellation grows over a long run. mu0 is `target`, or the mean of the channel on fault-free
+// data; with `scale = sigma`, delta and lambda are in units of the channel's fault-free standard
+// deviation. With `restart`, both sums start over (no samples seen) after each detection.
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "fdi/plugin.hpp"
+#include "fdi/running_stats.hpp"
+
+namespace fdi::plugins {
+
+class PageHinkley final : public ChangeDetector {
+ public:
+  static void DeclareParams(ParamSchema& s) {
+    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
+    s.Optional("target", ParamType::kDouble, "input unit",
+               "In-control mean mu0 (default: its mean on fault-free data)");
+    s.Add("delta", 0.5, "input unit or sigma",
+          "Tolerance delta subtracted from each deviation: half the smallest change to detect")
+        .Min(0.0);
+    s.Add("threshold", 5.0, "input unit or sigma", "Alarm threshold lambda").Min(1e-12);
+    s.Add("scale", "absolute", "", "Units of delta and threshold").Choices({"absolute", "sigma"});
+    s.Add("restart", false, "", "Start both tests over after each detection");
+  }
+
+  explicit PageHinkley(const Params& p)
+      : ChangeDetector(p),
+        delta_(p.GetDouble("delta")),
+        threshold_(p.GetDouble("threshold")),
+        sigma_units_(p.GetString("scale") == "sigma"),
+        restart_(p.GetBool("restart")) {
+    DeclareInput(p.GetString("input"));
+    DeclareOutput(section() + ".ph_pos");
+    DeclareOutput(section() + ".ph_neg");
+    if (p.Has("target")) {
+      mu0_ = p.GetDouble("target");
+      have_target_ = true;
+    }
+    calibrated_ = have_target_ && !sigma_units_;
+    if (calibrated_) {
+      delta_abs_ = delta_;
+      lambda_ = threshold_;
+    }
+  }
+
+ private:
+  std::string Who() const { return "[" + section() + "] (plugin page_hinkley)"; }
+
+  void DoReset() override {
+    started_ = false;
+    ph_pos_ = 0.0;
+    ph_neg_ = 0.0;
+  }
+
+  bool DoUpdate(std::span<const double> in, std::span<double> out) override {
+    FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
+    const double e = in[0] - mu0_;
+    if (started_) {
+      ph_pos_ = std::max(0.0, ph_pos_ + e - delta_abs_);
+      ph_neg_ = std::max(0.0, ph_neg_ - e - delta_abs_);
+    } else {
+      // One sample: U_1 - min U_1 = 0, whatever x_1 is.
+      started_ = true;
+      ph_pos_ = 0.0;
+      ph_neg_ = 0.0;
+    }
+    out[1] = ph_pos_;
+    out[2] = ph_neg_;
+    const bool active = std::max(ph_pos_, ph_neg_) > lambda_;
+    if (active && restart_) DoReset();
+    return active;
+  }
+
+  bool DoNeedsCalibration() const override { return !calibrated_; }
+  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
+  void DoFinishCalibration() override {
+    if (stats_.count() < 2) {
+      throw Error(Who() + ": calibration saw " + std::to_string(stats_.count()) +
+                  " fault-free samples; it needs at least 2.");
+    }
+    sigma_ = stats_.stddev();
+    if (sigma_units_ && !(sigma_ > 0.0)) {
+      throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0), so " +
+                  "scale = sigma gives a zero threshold; use scale = absolute.");
+    }
+    if (!have_target_) mu0_ = stats_.mean();
+    const double unit = sigma_units_ ? sigma_ : 1.0;
+    delta_abs_ = delta_ * unit;
+    lambda_ = threshold_ * unit;
+    calibrated_ = true;
+    DoReset();
+  }
+  nlohmann::json DoCalibration() const override {
+    if (stats_.count() == 0) return {};
+    return {{"samples", stats_.count()}, {"mean", stats_.mean()}, {"sigma", sigma_}, {"mu0", mu0_},
+            {"delta", delta_abs_},       {"threshold", lambda_}};
+  }
+
+  double delta_;
+  double threshold_;
+  bool sigma_units_;
+  bool restart_;
+  bool have_target_ = false;
+  bool calibrated_ = false;
+  double mu0_ = 0.0;
+  double delta_abs_ = 0.0;
+  double lambda_ = 0.0;
+  // Run state: whether a sample was seen since Reset, and ph+_k, ph-_k.
+  bool started_ = false;
+  double ph_pos_ = 0.0;
+  double ph_neg_ = 0.0;
+  RunningStats stats_;
+  double sigma_ = 0.0;
+};
+
+}  // namespace fdi::plugins
+
+FDI_PLUGIN(fdi::plugins::PageHinkley, "1.0.0",
+           "Two-sided Page-Hinkley test for a change in mean of one channel (delta, lambda)")
