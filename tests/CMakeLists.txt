@@ -22,7 +22,8 @@ set(FDI_TEST_PLUGINS fdi_test_plugin_thrower fdi_test_plugin_bad_abi fdi_test_pl
     fdi_test_plugin_bad_fingerprint fdi_test_plugin_no_symbol)
 set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_difference
     fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum fdi_plugin_mlp fdi_plugin_lemma1_threshold
-    fdi_plugin_adaptive_cusum)
+    fdi_plugin_adaptive_cusum fdi_plugin_page_hinkley fdi_plugin_glr fdi_plugin_never_alarm
+    fdi_plugin_always_alarm)
 
 add_executable(fdi_loader_test loader_test.cpp)
 target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)

@@ -717,6 +717,20 @@ std::string GnuplotString(const std::string& text) {
 
 }  // namespace
 
+namespace {
+// Twelve colours that stay apart (gnuplot's default set repeats after eight).
+constexpr int kStyles = 12;
+const std::string kLineColours =
+    "set style line 1 lc rgb \"#1f77b4\"\nset style line 2 lc rgb \"#d62728\"\n"
+    "set style line 3 lc rgb \"#2ca02c\"\nset style line 4 lc rgb \"#ff7f0e\"\n"
+    "set style line 5 lc rgb \"#9467bd\"\nset style line 6 lc rgb \"#8c564b\"\n"
+    "set style line 7 lc rgb \"#e377c2\"\nset style line 8 lc rgb \"#7f7f7f\"\n"
+    "set style line 9 lc rgb \"#bcbd22\"\nset style line 10 lc rgb \"#17becf\"\n"
+    "set style line 11 lc rgb \"#000000\"\nset style line 12 lc rgb \"#aec7e8\"\n";
+// Where a chain without false alarms sits on the curve's log axis.
+constexpr double kNoFalseAlarm = 0.01;
+}  // namespace
+
 std::string WriteBenchReport(const BenchResults& results, const fs::path& folder) {
   const auto figures = ComputeFigures(results);
   std::ostringstream md;
@@ -780,12 +794,14 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
       " against false alarms per hour, per chain (written by fdi bench; `gnuplot curve.gp`).\n"
       "set terminal pngcairo size 1000,650 font \",11\" noenhanced\nset output \"curve.png\"\n"
       "set title " + GnuplotString("Campaign " + results.campaign + ": " + results.target) +
-      "\nset xlabel \"false alarms per hour of fault-free time\"\n"
-      "set ylabel \"detection rate\"\nset yrange [-0.02:1.05]\nset key outside right\n"
-      "set grid\n";
+      "\nset xlabel \"false alarms per hour of fault-free time (log; none drawn at " +
+      Full(kNoFalseAlarm) +
+      ")\"\nset logscale x\nset ylabel \"detection rate\"\nset yrange [-0.02:1.05]\n"
+      "set key outside right\nset grid\n" + kLineColours;
   std::string plots;
   for (std::size_t k = 0; k < families.size(); ++k) {
     std::string block = "$f" + std::to_string(k) + " << EOD\n";
+    int points = 0;
     for (const auto& c : results.chains) {
       if (c.family != families[k]) continue;
       const auto it = target_of.find(c.name);
@@ -793,17 +809,45 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
       const double rate = it != target_of.end() ? it->second->detection_rate : kNaN;
       curve += CsvField(c.family) + "," + CsvField(c.sweep_key) + "," + CsvField(c.sweep_value) +
                "," + CsvField(c.name) + "," + Full(fa) + "," + Full(rate) + "\n";
-      if (std::isfinite(fa) && std::isfinite(rate)) block += Full(fa) + " " + Full(rate) + "\n";
+      if (std::isfinite(fa) && std::isfinite(rate)) {
+        block += Full(std::max(fa, kNoFalseAlarm)) + " " + Full(rate) + "\n";
+        ++points;
+      }
     }
     curve_gp += block + "EOD\n";
+    // A swept chain is a line; a single chain a larger mark. Colour and mark differ per chain.
+    const std::string style = std::string(points > 1 ? " with linespoints" : " with points") +
+                              " ls " + std::to_string(k % kStyles + 1) + " pt " +
+                              std::to_string(k % 13 + 1) + (points > 1 ? "" : " ps 2");
     plots += std::string(plots.empty() ? "plot " : ", \\\n     ") + "$f" + std::to_string(k) +
-             " using 1:2 with linespoints pt 7 title " + GnuplotString(families[k]);
+             " using 1:2" + style + " title " + GnuplotString(families[k]);
   }
   curve_gp += plots + "\n";
   WriteFileAtomically(folder / "curve.csv", curve);
   WriteFileAtomically(folder / "curve.gp", curve_gp);
 
-  // Delays of the target fault: the empirical distribution per chain (not per swept point).
+  // Delays of the target fault: the empirical distribution per chain; of a swept chain, the
+  // point whose false-alarm rate is nearest (in ratio) to that of the campaign's first chain,
+  // so the chains are compared at one false-alarm budget.
+  std::vector<bool> shown(results.chains.size(), false);
+  {
+    const double reference = any_of.at(results.chains.front().name)->false_alarms_per_hour;
+    const auto distance = [&](std::size_t c) {
+      const double fa = any_of.at(results.chains[c].name)->false_alarms_per_hour;
+      if (!std::isfinite(fa) || !std::isfinite(reference)) return 0.0;
+      return std::abs(std::log((fa + kNoFalseAlarm) / (reference + kNoFalseAlarm)));
+    };
+    std::map<std::string, std::size_t> nearest;
+    for (std::size_t c = 0; c < results.chains.size(); ++c) {
+      if (results.chains[c].sweep_key.empty()) {
+        shown[c] = true;
+        continue;
+      }
+      const auto [it, fresh] = nearest.emplace(results.chains[c].family, c);
+      if (!fresh && distance(c) < distance(it->second)) it->second = c;
+    }
+    for (const auto& [family, c] : nearest) shown[c] = true;
+  }
   std::string delays = "chain,delay_s,fraction_detected_by\n";
   std::string delays_gp =
       "# fdi bench: distribution of the detection delay of " + results.target +
@@ -811,11 +855,17 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
       "set terminal pngcairo size 1000,650 font \",11\" noenhanced\nset output \"delays.png\"\n"
       "set title " + GnuplotString("Campaign " + results.campaign + ": delay of " + results.target) +
       "\nset xlabel \"detection delay [s]\"\nset ylabel \"share of episodes detected by then\"\n"
-      "set yrange [0:1.02]\nset key outside right\nset grid\n";
+      "set yrange [0:1.02]\nset key outside right\nset grid\n" + kLineColours +
+      "set label 1 " +
+      GnuplotString("swept chains at the false-alarm rate nearest " +
+                    Number(any_of.at(results.chains.front().name)->false_alarms_per_hour) +
+                    " / h (" + results.chains.front().name + ")") +
+      " at graph 0.02, graph 0.96\n";
   plots.clear();
+  int drawn = 0;
   const std::size_t runs = results.runs.size();
   for (std::size_t c = 0; c < results.chains.size(); ++c) {
-    if (!results.chains[c].sweep_key.empty()) continue;
+    if (!shown[c]) continue;
     std::vector<double> d;
     std::int64_t episodes = 0;
     for (std::size_t r = 0; r < runs; ++r) {
@@ -835,9 +885,13 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
     if (d.empty()) continue;
     delays_gp += block + "EOD\n";
     plots += std::string(plots.empty() ? "plot " : ", \\\n     ") + "$d" + std::to_string(c) +
-             " using 1:2 with steps lw 2 title " + GnuplotString(results.chains[c].name);
+             " using 1:2 with steps ls " + std::to_string(drawn++ % kStyles + 1) +
+             " lw 2 title " +
+             GnuplotString(results.chains[c].name + " (" +
+                           Number(any_of.at(results.chains[c].name)->false_alarms_per_hour) +
+                           " / h)");
   }
-  delays_gp += plots.empty() ? "set label 1 \"no detection\" at graph 0.4, graph 0.5\nplot NaN notitle\n"
+  delays_gp += plots.empty() ? "set label 2 \"no detection\" at graph 0.4, graph 0.5\nplot NaN notitle\n"
                              : plots + "\n";
   WriteFileAtomically(folder / "delays.csv", delays);
   WriteFileAtomically(folder / "delays.gp", delays_gp);

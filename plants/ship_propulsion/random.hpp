@@ -17,6 +17,13 @@ inline std::uint64_t SplitMix(std::uint64_t& x) {
   return z ^ (z >> 31);
 }
 
+/// The seed of one run: the run's seed mixed with the scenario's. The noise streams, the
+/// staircases and the scenario's fault draws each derive their own generator from it.
+inline std::uint64_t RunSeed(std::uint64_t scenario_seed, std::uint64_t run_seed) {
+  std::uint64_t mix = scenario_seed * 0x9e3779b97f4a7c15ULL ^ run_seed;
+  return SplitMix(mix);
+}
+
 /// Standard normal numbers: xoshiro256** (Blackman and Vigna 2018) bits and the ziggurat method
 /// with 128 blocks (Marsaglia and Tsang 2000, in the form of Doornik 2005): one 64-bit draw per
 /// number in 98 % of cases, a wedge test with two exponentials or the tail otherwise.

@@ -2,12 +2,34 @@
 
 #include <algorithm>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include "fdi/error.hpp"
 #include "fdi/params.hpp"
+#include "random.hpp"
 
 namespace fdi::ship {
+
+namespace {
+
+// Uniform in [lo, hi) from the top 53 bits of one draw. mt19937_64's bits are the same
+// everywhere; std::uniform_real_distribution's are not.
+double Uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+}
+
+// Uniform in {0, ..., m - 1}, m > 0, without the bias of a plain modulo: the lowest 2^64 mod m
+// values are drawn again, so every residue has the same number of draws behind it.
+std::uint64_t Below(std::mt19937_64& rng, std::uint64_t m) {
+  const std::uint64_t rejected = (0 - m) % m;
+  for (;;) {
+    const std::uint64_t r = rng();
+    if (r >= rejected) return r % m;
+  }
+}
+
+}  // namespace
 
 const std::vector<std::pair<std::string, double>>& KnownFaults() {
   static const std::vector<std::pair<std::string, double>> faults = {{"shaft_speed_high", 0.25},
@@ -20,10 +42,7 @@ const std::vector<std::pair<std::string, double>>& KnownFaults() {
 
 std::vector<Profile::Step> Profile::Draw(std::mt19937_64& rng, double duration) const {
   if (!random) return steps;
-  // mt19937_64's bits are the same everywhere; std::uniform_real_distribution's are not.
-  const auto uniform = [&](double lo, double hi) {
-    return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-  };
+  const auto uniform = [&](double lo, double hi) { return Uniform(rng, lo, hi); };
   // The plant starts in the steady state of its initial setting and holds it for a first
   // dwell; then a new level after each dwell.
   std::vector<Step> drawn;
@@ -50,7 +69,8 @@ const char* const kKeys[] = {"duration",
                              "shaft_speed",
                              "shaft_speed_levels",
                              "dwell",
-                             "fault"};
+                             "fault",
+                             "faults_per_run"};
 
 struct Line {
   std::string value;
@@ -114,13 +134,48 @@ Profile Steps(const Line& line, const std::string& key) {
   return p;
 }
 
-FaultSpec Fault(const Line& line) {
+// A field of a fault line: a number, or a range `lo..hi` of two numbers (its value is lo).
+struct Field {
+  double value = 0.0;
+  std::optional<Range> range;
+};
+
+std::optional<Field> ReadField(const std::string& word) {
+  const auto dots = word.find("..");
+  if (dots == std::string::npos) {
+    const auto v = parse::Double(word);
+    if (!v) return std::nullopt;
+    return Field{*v, std::nullopt};
+  }
+  // Exactly one "..": "1...2" could be read as 1..0.2 or as 1...2 and is refused.
+  if (word.find("..", dots + 1) != std::string::npos) return std::nullopt;
+  const auto lo = parse::Double(word.substr(0, dots));
+  const auto hi = parse::Double(word.substr(dots + 2));
+  if (!lo || !hi) return std::nullopt;
+  return Field{*lo, Range{*lo, *hi}};
+}
+
+// One `fault =` line of a scenario lasting `duration` seconds.
+FaultSpec Fault(const Line& line, double duration) {
   const auto words = parse::Words(line.value);
   FaultSpec f;
   f.origin = line.where;
   const auto usage = [&](const std::string& why) {
     Fail(line.where, "fault = '" + line.value + "': " + why +
-                         " (write fault = NAME START DURATION [SIZE] [key=value ...]).");
+                         " (write fault = NAME START DURATION [SIZE] [key=value ...]; START, "
+                         "DURATION and SIZE may be ranges lo..hi, drawn per run).");
+  };
+  // START, DURATION or SIZE: `what` says which numbers it takes, `valid` checks the lowest.
+  const auto field = [&](const char* label, const std::string& word, const std::string& what,
+                         const auto& valid) {
+    const auto read = ReadField(word);
+    if (!read || !valid(read->value)) {
+      usage(std::string(label) + " '" + word + "' is not " + what + " or a range 'lo..hi' of them");
+    }
+    if (read->range && read->range->lo > read->range->hi) {
+      usage(std::string(label) + " '" + word + "' is a range with lo > hi; write it as 'lo..hi'");
+    }
+    return *read;
   };
   if (words.size() < 3) usage("too few fields");
   f.name = words[0];
@@ -133,17 +188,23 @@ FaultSpec Fault(const Line& line) {
     usage("unknown fault '" + f.name + "'; the faults are:" + names);
   }
   f.size = it->second;
-  const auto start = parse::Double(words[1]);
-  const auto duration = parse::Double(words[2]);
-  if (!start || *start < 0.0) usage("START '" + words[1] + "' is not a time >= 0");
-  if (!duration || *duration <= 0.0) usage("DURATION '" + words[2] + "' is not a time > 0");
-  f.start = *start;
-  f.duration = *duration;
+  const Field start = field("START", words[1], "a time >= 0", [](double v) { return v >= 0.0; });
+  const Field length = field("DURATION", words[2], "a time > 0", [](double v) { return v > 0.0; });
+  // A start drawn at or after the end of the run would leave that run without its fault.
+  if (start.range && start.range->hi >= duration) {
+    usage("START '" + words[1] + "' reaches the end of the scenario (duration " +
+          parse::Format(duration) + " s), so a run drawing a start from there on would have no " +
+          "fault; keep hi below the duration");
+  }
+  f.start = start.value;
+  f.start_range = start.range;
+  f.duration = length.value;
+  f.duration_range = length.range;
   std::size_t i = 3;
   if (i < words.size() && words[i].find('=') == std::string::npos) {
-    const auto size = parse::Double(words[i]);
-    if (!size) usage("SIZE '" + words[i] + "' is not a number");
-    f.size = *size;
+    const Field size = field("SIZE", words[i], "a number", [](double) { return true; });
+    f.size = size.value;
+    f.size_range = size.range;
     ++i;
   }
   for (; i < words.size(); ++i) {
@@ -158,11 +219,15 @@ FaultSpec Fault(const Line& line) {
       const auto rise = parse::Double(value);
       if (!rise || *rise < 0.0) usage("rise must be a time >= 0");
       f.rise = *rise;
+    } else if (key == "sign") {
+      if (value != "random") usage("sign must be random (the size's sign drawn per run)");
+      f.random_sign = true;
     } else {
-      usage("fault " + f.name + " takes no key '" + key + "'" +
-            (f.name == "shaft_speed_low" ? " (it takes kind=offset|loss)"
-             : f.name == "pitch_leak"    ? " (it takes rise=SECONDS)"
-                                         : ""));
+      usage("fault " + f.name + " takes no key '" + key + "' (it takes " +
+            (f.name == "shaft_speed_low" ? "kind=offset|loss and "
+             : f.name == "pitch_leak"    ? "rise=SECONDS and "
+                                         : "") +
+            "sign=random)");
     }
   }
   return f;
@@ -315,8 +380,61 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
     stray("lever_levels", s.lever.random, "lever");
     stray("lever_dwell", s.lever.random, "lever");
   }
-  for (const auto& line : faults) s.faults.push_back(Fault(line));
+  for (const auto& line : faults) s.faults.push_back(Fault(line, s.duration));
+  if (has("faults_per_run")) {
+    const Line& line = lines["faults_per_run"];
+    const auto n = parse::Int(line.value);
+    if (s.faults.empty()) {
+      Fail(line.where, "scenario key 'faults_per_run' = '" + line.value +
+                           "' draws from the scenario's fault = lines, and it has none.");
+    }
+    if (!n || *n < 1 || static_cast<std::size_t>(*n) > s.faults.size()) {
+      Fail(line.where, "scenario key 'faults_per_run' = '" + line.value +
+                           "' is not an integer in [1, " + std::to_string(s.faults.size()) +
+                           "] (the scenario has " + std::to_string(s.faults.size()) +
+                           " fault = lines).");
+    }
+    s.faults_per_run = static_cast<std::size_t>(*n);
+  }
   return s;
+}
+
+std::vector<FaultSpec> Scenario::FaultsOfRun(std::uint64_t run_seed) const {
+  const bool draws_values = std::any_of(faults.begin(), faults.end(), [](const FaultSpec& f) {
+    return f.start_range || f.duration_range || f.size_range || f.random_sign;
+  });
+  const bool draws_lines = faults_per_run && *faults_per_run < faults.size();
+  if (!draws_values && !draws_lines) return faults;
+  // Its own generator: the noise streams and the staircases take theirs from the same run seed
+  // with other constants, so none of them moves another's numbers.
+  std::uint64_t draw_seed = RunSeed(seed, run_seed) ^ 0x2545f4914f6cdd1dULL;
+  std::mt19937_64 rng(SplitMix(draw_seed));
+  std::vector<FaultSpec> drawn = faults;
+  for (FaultSpec& f : drawn) {
+    const auto draw = [&](std::optional<Range>& range, double& value) {
+      if (range) value = Uniform(rng, range->lo, range->hi);
+      range.reset();
+    };
+    draw(f.start_range, f.start);
+    draw(f.duration_range, f.duration);
+    draw(f.size_range, f.size);
+    if (f.random_sign && (rng() >> 63) != 0) f.size = -f.size;
+    f.random_sign = false;
+  }
+  if (!draws_lines) return drawn;
+  // The first faults_per_run places of a partial Fisher-Yates shuffle: every subset of that
+  // size alike; then back into the order of the lines.
+  std::vector<std::size_t> order(drawn.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  for (std::size_t i = 0; i < *faults_per_run; ++i) {
+    std::swap(order[i], order[i + Below(rng, order.size() - i)]);
+  }
+  order.resize(*faults_per_run);
+  std::sort(order.begin(), order.end());
+  std::vector<FaultSpec> chosen;
+  chosen.reserve(order.size());
+  for (const std::size_t i : order) chosen.push_back(std::move(drawn[i]));
+  return chosen;
 }
 
 }  // namespace fdi::ship

@@ -1,8 +1,10 @@
 #pragma once
 
 // Scenario files of SHIP_BENCHMARK.md: duration, sample period, seed, control mode, initial
-// setting, reference step lists or random staircases, and repeated `fault =` lines.
+// setting, reference step lists or random staircases, and repeated `fault =` lines. Per run, the
+// ranges `lo..hi` of a fault's start, duration and size are drawn, and `faults_per_run` lines.
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <random>
@@ -28,11 +30,21 @@ struct Profile {
   std::vector<Step> Draw(std::mt19937_64& rng, double duration) const;
 };
 
+/// A closed interval [lo, hi] a value of a run is drawn from, uniformly.
+struct Range {
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
+/// One `fault =` line. A field written `lo..hi` has its range set, and `start`, `duration` or
+/// `size` hold its lo until Scenario::FaultsOfRun draws the value of a run.
 struct FaultSpec {
   std::string name;
   double start = 0.0;
   double duration = 0.0;
   double size = 0.0;
+  std::optional<Range> start_range, duration_range, size_range;
+  bool random_sign = false;     // sign=random: the size's sign is drawn per run, + or - alike
   std::string kind = "offset";  // shaft_speed_low: offset or loss
   double rise = 100.0;          // pitch_leak: seconds to reach its full size
   std::string origin;           // "file:line"
@@ -47,6 +59,15 @@ struct Scenario {
   std::optional<double> initial_lever, initial_pitch, initial_shaft_speed;
   Profile lever, pitch, shaft_speed;
   std::vector<FaultSpec> faults;
+  std::optional<std::size_t> faults_per_run;  // unset: every fault line is active in every run
+
+  /// The faults of the run with seed `run_seed`, in the order of their lines, each with its
+  /// ranges and sign drawn (the ranges of the copies are unset): first each line's values, in
+  /// line order (start, duration, size, sign), then `faults_per_run` distinct lines, every subset
+  /// alike. The draws come from their own generator, seeded from RunSeed(seed, run_seed), so they
+  /// do not depend on the noise or the staircases. Without ranges, signs or `faults_per_run` it
+  /// returns `faults` unchanged.
+  std::vector<FaultSpec> FaultsOfRun(std::uint64_t run_seed) const;
 };
 
 /// The faults a scenario may name, with their default sizes.

@@ -1,13 +1,18 @@
 // Tests of the scenario files of SHIP_BENCHMARK.md (scenario.hpp): what a file sets, the errors
-// a user can make in one (each naming file:line), [scenario] sections, and the seeded random
-// staircases.
+// a user can make in one (each naming file:line), [scenario] sections, the seeded random
+// staircases, and the faults a run draws (ranges, signs, faults_per_run).
 
 #include "scenario.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -424,6 +429,367 @@ TEST(Scenario, GivenStepsAreDrawnAsWritten) {
   ASSERT_EQ(steps.size(), 2u);
   EXPECT_EQ(steps[0].t, 10.0);
   EXPECT_EQ(steps[1].value, 0.4);
+}
+
+// ---- Faults drawn per run: ranges, signs and faults_per_run. ----
+
+constexpr int kRuns = 2000;  // run seeds 1 .. kRuns
+
+// Four fault lines with ranges, one drawn per run (the lines of examples/bench/ship_random.ini).
+const char* const kMonteCarlo =
+    "duration = 3600\ninitial_lever = 0.7\nlever = random\nlever_levels = 0.4 0.95\n"
+    "lever_dwell = 200 600\nfaults_per_run = 1\n"
+    "fault = engine_gain 800..2800 300..600 -0.30..-0.10\n"
+    "fault = shaft_speed_high 800..2800 300..600 0.1..0.3\n"
+    "fault = shaft_speed_low 800..2800 300..600 -0.3..-0.1\n"
+    "fault = pitch_sensor 800..2800 300..600 0.05..0.15 sign=random\n";
+
+// Checks that `values` (kRuns draws) lie in [lo, hi] and look uniform there: extremes near both
+// ends, the mean near the middle, each tenth of the range about a tenth of the draws.
+void ExpectUniform(const std::vector<double>& values, double lo, double hi,
+                   const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(values.size(), static_cast<std::size_t>(kRuns));
+  const double n = static_cast<double>(values.size()), width = hi - lo;
+  for (const double v : values) {
+    ASSERT_GE(v, lo);
+    ASSERT_LE(v, hi);
+  }
+  // P(min > lo + 0.005 w) = 0.995^2000 = 4.4e-5, and likewise for the max.
+  EXPECT_LT(*std::min_element(values.begin(), values.end()), lo + 0.005 * width);
+  EXPECT_GT(*std::max_element(values.begin(), values.end()), hi - 0.005 * width);
+  // The mean of n uniform draws has the standard deviation w / sqrt(12 n): within 5 of them.
+  double sum = 0.0;
+  for (const double v : values) sum += v;
+  EXPECT_NEAR(sum / n, 0.5 * (lo + hi), 5.0 * width / std::sqrt(12.0 * n));
+  // Ten bins, each a binomial count with p = 0.1: within 5 standard deviations of n / 10.
+  std::vector<int> bins(10, 0);
+  for (const double v : values)
+    ++bins[std::min<std::size_t>(9, static_cast<std::size_t>((v - lo) / width * 10.0))];
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    EXPECT_NEAR(bins[b], 0.1 * n, 5.0 * std::sqrt(n * 0.1 * 0.9)) << "bin " << b;
+  }
+}
+
+TEST(Scenario, FaultFieldsReadRangesAndSign) {
+  const Scenario s = ParseScenario(
+      "duration = 5000\ninitial_lever = 0.5\n"
+      "fault = engine_gain 1000..4000 300..600 -0.30..-0.10\n"
+      "fault = pitch_sensor 100 50..60 0.1 sign=random\n"
+      "fault = shaft_speed_low 10..20 30 kind=loss\n",
+      "s.ini");
+  ASSERT_EQ(s.faults.size(), 3u);
+  const FaultSpec& gain = s.faults[0];
+  ASSERT_TRUE(gain.start_range && gain.duration_range && gain.size_range);
+  EXPECT_EQ(gain.start_range->lo, 1000.0);
+  EXPECT_EQ(gain.start_range->hi, 4000.0);
+  EXPECT_EQ(gain.duration_range->lo, 300.0);
+  EXPECT_EQ(gain.duration_range->hi, 600.0);
+  EXPECT_EQ(gain.size_range->lo, -0.30);
+  EXPECT_EQ(gain.size_range->hi, -0.10);
+  EXPECT_FALSE(gain.random_sign);
+  // A range's field holds its lo until a run draws it.
+  EXPECT_EQ(gain.start, 1000.0);
+  EXPECT_EQ(gain.size, -0.30);
+  const FaultSpec& pitch = s.faults[1];
+  EXPECT_FALSE(pitch.start_range.has_value());
+  EXPECT_EQ(pitch.start, 100.0);
+  ASSERT_TRUE(pitch.duration_range.has_value());
+  EXPECT_EQ(pitch.duration_range->hi, 60.0);
+  EXPECT_FALSE(pitch.size_range.has_value());
+  EXPECT_EQ(pitch.size, 0.1);
+  EXPECT_TRUE(pitch.random_sign);
+  const FaultSpec& loss = s.faults[2];
+  ASSERT_TRUE(loss.start_range.has_value());
+  EXPECT_EQ(loss.start_range->hi, 20.0);
+  EXPECT_FALSE(loss.size_range.has_value());
+  EXPECT_EQ(loss.size, -0.25);  // the default size, fixed
+  EXPECT_EQ(loss.kind, "loss");
+  EXPECT_FALSE(s.faults_per_run.has_value());
+}
+
+TEST(Scenario, FaultsWithoutRangesRunAsWrittenForEverySeed) {
+  const Scenario s = ParseScenario(kPaperExample, "paper.ini");
+  EXPECT_FALSE(s.faults[0].start_range || s.faults[0].duration_range || s.faults[0].size_range);
+  for (const std::uint64_t seed : {1ull, 2ull, 12345ull}) {
+    const std::vector<FaultSpec> run = s.FaultsOfRun(seed);
+    ASSERT_EQ(run.size(), s.faults.size());
+    for (std::size_t i = 0; i < run.size(); ++i) {
+      EXPECT_EQ(run[i].name, s.faults[i].name);
+      EXPECT_EQ(run[i].start, s.faults[i].start);
+      EXPECT_EQ(run[i].duration, s.faults[i].duration);
+      EXPECT_EQ(run[i].size, s.faults[i].size);
+      EXPECT_EQ(run[i].origin, s.faults[i].origin);
+    }
+  }
+}
+
+TEST(Scenario, DrawnStartsDurationsAndSizesAreUniformInTheirRanges) {
+  // Every line drawn in every run (no faults_per_run), so each field has kRuns draws.
+  const Scenario s = ParseScenario(
+      "duration = 3600\ninitial_lever = 0.7\n"
+      "fault = engine_gain 800..2800 300..600 -0.30..-0.10\n"
+      "fault = shaft_speed_high 1000..1001 5..500 0.1..0.3\n",
+      "s.ini");
+  std::vector<double> start, duration, size, start2, duration2, size2;
+  for (int seed = 1; seed <= kRuns; ++seed) {
+    const std::vector<FaultSpec> run = s.FaultsOfRun(static_cast<std::uint64_t>(seed));
+    ASSERT_EQ(run.size(), 2u);
+    EXPECT_FALSE(run[0].start_range || run[0].duration_range || run[0].size_range);
+    start.push_back(run[0].start);
+    duration.push_back(run[0].duration);
+    size.push_back(run[0].size);
+    start2.push_back(run[1].start);
+    duration2.push_back(run[1].duration);
+    size2.push_back(run[1].size);
+  }
+  ExpectUniform(start, 800.0, 2800.0, "engine_gain START");
+  ExpectUniform(duration, 300.0, 600.0, "engine_gain DURATION");
+  ExpectUniform(size, -0.30, -0.10, "engine_gain SIZE");
+  ExpectUniform(start2, 1000.0, 1001.0, "shaft_speed_high START");
+  ExpectUniform(duration2, 5.0, 500.0, "shaft_speed_high DURATION");
+  ExpectUniform(size2, 0.1, 0.3, "shaft_speed_high SIZE");
+}
+
+TEST(Scenario, RandomSignDrawsEachSignAboutHalfTheTime) {
+  const Scenario s = ParseScenario(
+      "duration = 3600\ninitial_lever = 0.7\n"
+      "fault = pitch_sensor 800..2800 300..600 0.05..0.15 sign=random\n"
+      "fault = pitch_sensor 100 50 0.1 sign=random\n",
+      "s.ini");
+  std::vector<double> magnitude;
+  int positive = 0, fixed_positive = 0;
+  for (int seed = 1; seed <= kRuns; ++seed) {
+    const std::vector<FaultSpec> run = s.FaultsOfRun(static_cast<std::uint64_t>(seed));
+    ASSERT_EQ(run.size(), 2u);
+    EXPECT_FALSE(run[0].random_sign);
+    magnitude.push_back(std::abs(run[0].size));
+    positive += run[0].size > 0.0 ? 1 : 0;
+    // A fixed size with a random sign is that size, one way or the other.
+    ASSERT_EQ(std::abs(run[1].size), 0.1);
+    fixed_positive += run[1].size > 0.0 ? 1 : 0;
+  }
+  ExpectUniform(magnitude, 0.05, 0.15, "|SIZE|");
+  // Binomial with p = 1/2: within 5 standard deviations, sqrt(n / 4).
+  const double n = kRuns, bound = 5.0 * std::sqrt(n / 4.0);
+  EXPECT_NEAR(positive, n / 2.0, bound);
+  EXPECT_NEAR(fixed_positive, n / 2.0, bound);
+}
+
+TEST(Scenario, OneFaultPerRunDrawsEachLineAboutEquallyOften) {
+  const Scenario s = ParseScenario(kMonteCarlo, "mc.ini");
+  ASSERT_TRUE(s.faults_per_run.has_value());
+  EXPECT_EQ(*s.faults_per_run, 1u);
+  std::map<std::string, int> count;
+  for (int seed = 1; seed <= kRuns; ++seed) {
+    const std::vector<FaultSpec> run = s.FaultsOfRun(static_cast<std::uint64_t>(seed));
+    ASSERT_EQ(run.size(), 1u) << "seed " << seed;
+    ++count[run[0].origin];
+  }
+  // Each of the 4 lines with p = 1/4: a binomial count within 5 standard deviations.
+  ASSERT_EQ(count.size(), 4u);
+  const double n = kRuns, p = 0.25;
+  for (const char* line : {"mc.ini:7", "mc.ini:8", "mc.ini:9", "mc.ini:10"}) {
+    EXPECT_NEAR(count[line], n * p, 5.0 * std::sqrt(n * p * (1.0 - p))) << line;
+  }
+}
+
+TEST(Scenario, SeveralFaultsPerRunAreDistinctLinesAndEveryPairAlike) {
+  const Scenario s = ParseScenario(kMonteCarlo, "mc.ini");
+  Scenario two = s;
+  two.faults_per_run = 2;
+  std::map<std::pair<std::string, std::string>, int> pairs;
+  for (int seed = 1; seed <= kRuns; ++seed) {
+    const std::vector<FaultSpec> run = two.FaultsOfRun(static_cast<std::uint64_t>(seed));
+    ASSERT_EQ(run.size(), 2u);
+    // Distinct lines, in the order of the file.
+    const auto line = [](const FaultSpec& f) { return std::stoi(f.origin.substr(7)); };
+    ASSERT_LT(line(run[0]), line(run[1])) << run[0].origin << " " << run[1].origin;
+    ++pairs[{run[0].origin, run[1].origin}];
+  }
+  // 6 pairs of 4 lines, each with p = 1/6.
+  ASSERT_EQ(pairs.size(), 6u);
+  const double n = kRuns, p = 1.0 / 6.0;
+  for (const auto& [pair, count] : pairs) {
+    EXPECT_NEAR(count, n * p, 5.0 * std::sqrt(n * p * (1.0 - p)))
+        << pair.first << " + " << pair.second;
+  }
+  // faults_per_run equal to the number of lines keeps all of them, each drawn.
+  Scenario all = s;
+  all.faults_per_run = 4;
+  const std::vector<FaultSpec> run = all.FaultsOfRun(3);
+  ASSERT_EQ(run.size(), 4u);
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    EXPECT_EQ(run[i].origin, s.faults[i].origin);
+    EXPECT_GE(run[i].start, 800.0);
+    EXPECT_LE(run[i].start, 2800.0);
+  }
+}
+
+TEST(Scenario, SameSeedsDrawTheSameFaults) {
+  // Two scenarios parsed apart, and one asked twice: the draws depend on the seeds alone.
+  const Scenario a = ParseScenario(kMonteCarlo, "mc.ini");
+  const Scenario b = ParseScenario(kMonteCarlo, "mc.ini");
+  for (int seed = 1; seed <= 200; ++seed) {
+    const auto u = static_cast<std::uint64_t>(seed);
+    const std::vector<FaultSpec> first = a.FaultsOfRun(u), again = a.FaultsOfRun(u),
+                                 other = b.FaultsOfRun(u);
+    ASSERT_EQ(first.size(), 1u);
+    for (const auto* run : {&again, &other}) {
+      ASSERT_EQ(run->size(), 1u);
+      EXPECT_EQ((*run)[0].origin, first[0].origin);
+      EXPECT_EQ((*run)[0].start, first[0].start);
+      EXPECT_EQ((*run)[0].duration, first[0].duration);
+      EXPECT_EQ((*run)[0].size, first[0].size);
+    }
+  }
+}
+
+TEST(Scenario, DifferentSeedsDrawDifferentFaults) {
+  const Scenario s = ParseScenario(kMonteCarlo, "mc.ini");
+  // Every run seed a different start (53-bit draws: a repeat among 2000 would be a bug).
+  std::set<double> starts;
+  for (int seed = 1; seed <= kRuns; ++seed) {
+    starts.insert(s.FaultsOfRun(static_cast<std::uint64_t>(seed))[0].start);
+  }
+  EXPECT_EQ(starts.size(), static_cast<std::size_t>(kRuns));
+  // The scenario's seed counts too.
+  const Scenario other = ParseScenario("seed = 2\n" + std::string(kMonteCarlo), "mc.ini");
+  int same = 0;
+  for (int seed = 1; seed <= 100; ++seed) {
+    const auto u = static_cast<std::uint64_t>(seed);
+    same += s.FaultsOfRun(u)[0].start == other.FaultsOfRun(u)[0].start ? 1 : 0;
+  }
+  EXPECT_EQ(same, 0);
+}
+
+TEST(Scenario, ReadsTheMonteCarloExampleOfTheBench) {
+  // examples/bench/ship_random.ini, as plants/ship_propulsion/README.md describes it.
+  const auto path = std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "examples" /
+                    "bench" / "ship_random.ini";
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+  const Scenario s = ParseScenario(::fdi::testing::ReadText(path), path.string());
+  EXPECT_EQ(s.duration, 3600.0);
+  EXPECT_FALSE(s.separate);
+  EXPECT_TRUE(s.lever.random);
+  EXPECT_EQ(s.lever.level_lo, 0.4);
+  EXPECT_EQ(s.lever.level_hi, 0.95);
+  EXPECT_EQ(s.lever.dwell_min, 200.0);
+  EXPECT_EQ(s.lever.dwell_max, 600.0);
+  ASSERT_TRUE(s.faults_per_run.has_value());
+  EXPECT_EQ(*s.faults_per_run, 1u);
+  struct Want {
+    const char* name;
+    double size_lo, size_hi;
+    bool random_sign;
+  };
+  const Want want[] = {{"engine_gain", -0.30, -0.10, false},
+                       {"shaft_speed_high", 0.1, 0.3, false},
+                       {"shaft_speed_low", -0.3, -0.1, false},
+                       {"pitch_sensor", 0.05, 0.15, true}};
+  ASSERT_EQ(s.faults.size(), std::size(want));
+  for (std::size_t i = 0; i < s.faults.size(); ++i) {
+    const FaultSpec& f = s.faults[i];
+    SCOPED_TRACE(f.name);
+    EXPECT_EQ(f.name, want[i].name);
+    ASSERT_TRUE(f.start_range && f.duration_range && f.size_range);
+    EXPECT_EQ(f.start_range->lo, 800.0);
+    EXPECT_EQ(f.start_range->hi, 2800.0);
+    EXPECT_EQ(f.duration_range->lo, 300.0);
+    EXPECT_EQ(f.duration_range->hi, 600.0);
+    EXPECT_EQ(f.size_range->lo, want[i].size_lo);
+    EXPECT_EQ(f.size_range->hi, want[i].size_hi);
+    EXPECT_EQ(f.random_sign, want[i].random_sign);
+  }
+}
+
+// ---- Errors in ranges and faults_per_run, each naming file:line and the value. ----
+
+std::string ErrorOfFault(const std::string& fault) {
+  return ErrorOfScenario("duration = 3600\ninitial_lever = 0.5\nfault = " + fault + "\n");
+}
+
+TEST(Scenario, RangeWithLoAboveHiIsRefused) {
+  std::string error = ErrorOfFault("engine_gain 2800..800 300 -0.2");
+  EXPECT_THAT(error, HasSubstr("s.ini:3: fault = 'engine_gain 2800..800 300 -0.2'"));
+  EXPECT_THAT(error, HasSubstr("START '2800..800' is a range with lo > hi"));
+  error = ErrorOfFault("engine_gain 800 600..300");
+  EXPECT_THAT(error, HasSubstr("s.ini:3"));
+  EXPECT_THAT(error, HasSubstr("DURATION '600..300' is a range with lo > hi"));
+  error = ErrorOfFault("engine_gain 800 300 -0.10..-0.30");
+  EXPECT_THAT(error, HasSubstr("s.ini:3"));
+  EXPECT_THAT(error, HasSubstr("SIZE '-0.10..-0.30' is a range with lo > hi"));
+}
+
+TEST(Scenario, MalformedRangesAreRefused) {
+  for (const char* start :
+       {"800..", "..2800", "800..1000..2000", "800...2800", "a..b", "800-2800", "800 ..2800"}) {
+    SCOPED_TRACE(start);
+    const std::string error = ErrorOfFault(std::string("engine_gain ") + start + " 300 -0.2");
+    EXPECT_THAT(error, HasSubstr("s.ini:3: fault = 'engine_gain " + std::string(start)));
+    if (std::string(start) == "800 ..2800") {
+      // Spaces split the fields: "..2800" is then the DURATION.
+      EXPECT_THAT(error, HasSubstr("DURATION '..2800' is not a time > 0"));
+    } else {
+      EXPECT_THAT(error, HasSubstr("START '" + std::string(start) +
+                                   "' is not a time >= 0 or a range 'lo..hi' of them"));
+    }
+  }
+  const std::string size = ErrorOfFault("pitch_sensor 800 300 0.1..big");
+  EXPECT_THAT(size, HasSubstr("s.ini:3"));
+  EXPECT_THAT(size, HasSubstr("SIZE '0.1..big' is not a number or a range 'lo..hi' of them"));
+}
+
+TEST(Scenario, RangesOutsideWhatAFaultTakesAreRefused) {
+  EXPECT_THAT(ErrorOfFault("engine_gain -10..100 300"),
+              HasSubstr("s.ini:3: fault = 'engine_gain -10..100 300': START '-10..100' is not a "
+                        "time >= 0"));
+  EXPECT_THAT(ErrorOfFault("engine_gain 100 0..300"),
+              HasSubstr("s.ini:3: fault = 'engine_gain 100 0..300': DURATION '0..300' is not a "
+                        "time > 0"));
+}
+
+TEST(Scenario, StartRangeReachingTheEndOfTheScenarioIsRefused) {
+  // A 3600 s scenario: a start drawn from 3600 s on would leave the run without its fault.
+  for (const char* start : {"1000..4000", "1000..3600"}) {
+    SCOPED_TRACE(start);
+    const std::string error = ErrorOfFault(std::string("engine_gain ") + start + " 300..600");
+    EXPECT_THAT(error, HasSubstr("s.ini:3: fault = 'engine_gain " + std::string(start)));
+    EXPECT_THAT(error, HasSubstr("START '" + std::string(start) +
+                                 "' reaches the end of the scenario (duration 3600 s)"));
+  }
+  EXPECT_NO_THROW(ParseScenario(
+      "duration = 3600\ninitial_lever = 0.5\nfault = engine_gain 1000..3599 300\n", "s.ini"));
+}
+
+TEST(Scenario, BadSignIsRefused) {
+  const std::string error = ErrorOfFault("pitch_sensor 800 300 0.1 sign=plus");
+  EXPECT_THAT(error, HasSubstr("s.ini:3: fault = 'pitch_sensor 800 300 0.1 sign=plus'"));
+  EXPECT_THAT(error, HasSubstr("sign must be random"));
+  // The other keys name sign=random among the keys a fault takes.
+  EXPECT_THAT(ErrorOfFault("engine_gain 800 300 rise=5"),
+              HasSubstr("fault engine_gain takes no key 'rise' (it takes sign=random)"));
+  EXPECT_THAT(ErrorOfFault("pitch_leak 800 300 kind=loss"),
+              HasSubstr("fault pitch_leak takes no key 'kind' (it takes rise=SECONDS and "
+                        "sign=random)"));
+}
+
+TEST(Scenario, FaultsPerRunOutsideTheFaultLinesIsRefused) {
+  const std::string two =
+      "duration = 3600\ninitial_lever = 0.5\nfault = engine_gain 800 300\n"
+      "fault = pitch_sensor 900 300\n";
+  for (const char* n : {"0", "3", "-1", "one", "1.5"}) {
+    SCOPED_TRACE(n);
+    const std::string error = ErrorOfScenario(two + "faults_per_run = " + n + "\n");
+    EXPECT_THAT(error, HasSubstr("s.ini:5: scenario key 'faults_per_run' = '" + std::string(n) +
+                                 "' is not an integer in [1, 2] (the scenario has 2 fault = "
+                                 "lines)"));
+  }
+  const std::string none =
+      ErrorOfScenario("duration = 3600\nfaults_per_run = 1\ninitial_lever = 0.5\n");
+  EXPECT_THAT(none, HasSubstr("s.ini:2: scenario key 'faults_per_run' = '1' draws from the "
+                              "scenario's fault = lines, and it has none"));
+  EXPECT_EQ(*ParseScenario(two + "faults_per_run = 2\n", "s.ini").faults_per_run, 2u);
 }
 
 }  // namespace

@@ -4,7 +4,8 @@
 // RK4, `substeps` steps per controller tick; discrete controllers (combinator or separate
 // set-points, n_ref rate limit, PI governor with anti-windup, pitch P controller) every
 // `controller_period` with zero-order hold; sensors with seeded white noise; the five faults of the
-// scenario. See README.md here for the equations and every parameter.
+// scenario, their ranges and `faults_per_run` drawn at each Start. See README.md here for the
+// equations and every parameter.
 
 #include <algorithm>
 #include <cmath>
@@ -170,25 +171,15 @@ class ShipPropulsion final : public Plant {
     for (const char* name : {"theta", "n", "Q_eng", "Q_prop", "T_prop", "U", "Y"}) {
       DeclareOutput(name, ChannelKind::kTruth);
     }
+    // One flag per fault name of the file, whether or not a run draws it: the channels are the
+    // same for every seed.
     for (const auto& f : scenario_.faults) {
       if (std::find(fault_names_.begin(), fault_names_.end(), f.name) == fault_names_.end()) {
         fault_names_.push_back(f.name);
         DeclareOutput(std::string(kFaultFlagPrefix) + f.name, ChannelKind::kFaultFlag);
       }
     }
-    for (const auto& f : scenario_.faults) {
-      const auto flag = static_cast<std::size_t>(
-          std::find(fault_names_.begin(), fault_names_.end(), f.name) - fault_names_.begin());
-      Kind kind = Kind::kPitchLeak;
-      if (f.name == "shaft_speed_high" || f.name == "shaft_speed_low") {
-        kind = f.kind == "loss" ? Kind::kShaftLoss : Kind::kShaftOffset;
-      } else if (f.name == "engine_gain") {
-        kind = Kind::kEngineGain;
-      } else if (f.name == "pitch_sensor") {
-        kind = Kind::kPitchSensor;
-      }
-      faults_.push_back({kind, flag, f.start, f.start + f.duration, f.size, f.rise});
-    }
+    faults_.reserve(scenario_.faults.size());
     const double theta0 = scenario_.separate ? *scenario_.initial_pitch
                                              : ship::CombinatorPitch(p_, *scenario_.initial_lever);
     if (theta0 < p_.theta_min || theta0 > p_.theta_max) {
@@ -205,6 +196,21 @@ class ShipPropulsion final : public Plant {
     std::size_t flag;  // index of its fault_<name> channel
     double start, end, size, rise;
   };
+
+  // A fault of a run (its ranges drawn) as the hot path reads it.
+  Fault Compile(const ship::FaultSpec& f) const {
+    const auto flag = static_cast<std::size_t>(
+        std::find(fault_names_.begin(), fault_names_.end(), f.name) - fault_names_.begin());
+    Kind kind = Kind::kPitchLeak;
+    if (f.name == "shaft_speed_high" || f.name == "shaft_speed_low") {
+      kind = f.kind == "loss" ? Kind::kShaftLoss : Kind::kShaftOffset;
+    } else if (f.name == "engine_gain") {
+      kind = Kind::kEngineGain;
+    } else if (f.name == "pitch_sensor") {
+      kind = Kind::kPitchSensor;
+    }
+    return {kind, flag, f.start, f.start + f.duration, f.size, f.rise};
+  }
 
   static ship::Parameters ReadParameters(const Params& p) {
     ship::Parameters d;
@@ -239,14 +245,16 @@ class ShipPropulsion final : public Plant {
 
   void DoStart(std::uint64_t seed) override {
     // The run's seed mixed with the scenario's: the same pair gives the same bytes, and a bench
-    // over run seeds draws new noise and new random profiles from one scenario file.
-    std::uint64_t mix = scenario_.seed * 0x9e3779b97f4a7c15ULL ^ seed;
-    const std::uint64_t base = ship::SplitMix(mix);
+    // over run seeds draws new noise, new random profiles and new faults from one scenario file.
+    const std::uint64_t base = ship::RunSeed(scenario_.seed, seed);
     for (std::size_t c = 0; c < std::size(streams_); ++c)
       streams_[c].Seed(base + 1000003 * (c + 1));
     std::uint64_t profile_seed = base ^ 0x5bd1e995ULL;
     std::mt19937_64 profile_rng(ship::SplitMix(profile_seed));
     const auto& s = scenario_;
+    // The faults of this run (their own generator from the same seed): the others stay off.
+    faults_.clear();
+    for (const ship::FaultSpec& f : s.FaultsOfRun(seed)) faults_.push_back(Compile(f));
     double theta0, n0;
     if (s.separate) {
       theta0 = *s.initial_pitch;

@@ -1,6 +1,7 @@
 // Tests of the ship_propulsion plant through the plugin registry: the closed loop's steady states
 // (SHIP_BENCHMARK.md's table), the effect of each fault, separate mode, the accuracy of the RK4
-// integration against a 1 ms reference, seeds and noise, channels and config errors.
+// integration against a 1 ms reference, seeds and noise, channels and config errors, and the faults
+// a run draws from ranges and faults_per_run.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -19,6 +20,7 @@
 #include "fdi/run.hpp"
 #include "fdi/stage.hpp"
 #include "fdi_test_support.hpp"
+#include "scenario.hpp"
 #include "ship_model.hpp"
 
 namespace fdi {
@@ -730,6 +732,213 @@ TEST(ShipPropulsion, PropellerTableFileWithBadRowsIsRefused) {
       ErrorOf([&] { MakeShip(dir, Combinator(0.7, 10), "propeller_table = table.csv\n"); });
   EXPECT_THAT(error, HasSubstr("table.csv"));
   EXPECT_THAT(error, HasSubstr("theta must increase from row to row (row 3)"));
+}
+
+// ---- Faults drawn per run: ranges, signs and faults_per_run. ----
+
+// One fault per run out of four lines with ranges (those of examples/bench/ship_random.ini).
+const char* const kMonteCarloFaults =
+    "faults_per_run = 1\n"
+    "fault = engine_gain 800..2800 300..600 -0.30..-0.10\n"
+    "fault = shaft_speed_high 800..2800 300..600 0.1..0.3\n"
+    "fault = shaft_speed_low 800..2800 300..600 -0.3..-0.1\n"
+    "fault = pitch_sensor 800..2800 300..600 0.05..0.15 sign=random\n";
+
+std::string MonteCarlo() {
+  return Combinator(0.7, 3600,
+                    "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 600\n" +
+                        std::string(kMonteCarloFaults));
+}
+
+// The faults the scenario text draws for a run seed, as the parser gives them.
+std::vector<ship::FaultSpec> FaultsOfRun(const std::string& scenario, std::uint64_t seed) {
+  return ship::ParseScenario(scenario, "s.ini").FaultsOfRun(seed);
+}
+
+std::vector<std::string> FlagNames(const Plant& plant) {
+  std::vector<std::string> names;
+  for (const auto& out : plant.outputs()) {
+    if (out.kind == ChannelKind::kFaultFlag) names.push_back(out.name);
+  }
+  return names;
+}
+
+TEST(ShipPropulsion, DeclaresOneFlagPerFaultNameWhetherARunDrawsItOrNot) {
+  TempDir dir;
+  const auto plant = MakeShip(
+      dir, Combinator(0.7, 100,
+                      "faults_per_run = 1\nfault = engine_gain 10..20 5\n"
+                      "fault = pitch_sensor 30..40 5 0.1 sign=random\nfault = pitch_sensor 50 5\n"
+                      "fault = shaft_speed_high 60 5..10 0.1..0.2\n"));
+  const std::vector<std::string> expected = {"fault_engine_gain", "fault_pitch_sensor",
+                                             "fault_shaft_speed_high"};
+  EXPECT_EQ(FlagNames(*plant), expected);
+  // A run draws one line, and the channels stay those of the file.
+  const std::size_t channels = plant->outputs().size();
+  for (const std::uint64_t seed : {1ull, 2ull, 3ull, 4ull}) {
+    const Trace run = Record(*plant, seed);
+    EXPECT_EQ(run.names.size(), channels);
+    EXPECT_EQ(FlagNames(*plant), expected);
+  }
+}
+
+TEST(ShipPropulsion, OnlyTheDrawnFaultRaisesItsFlagAndExactlyOverItsInterval) {
+  TempDir dir;
+  const std::string scenario = MonteCarlo();
+  const auto plant = MakeShip(dir, scenario);
+  const std::vector<std::string> flags = {"fault_engine_gain", "fault_shaft_speed_high",
+                                          "fault_shaft_speed_low", "fault_pitch_sensor"};
+  ASSERT_EQ(FlagNames(*plant), flags);
+  std::map<std::string, int> drawn;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const std::vector<ship::FaultSpec> faults = FaultsOfRun(scenario, seed);
+    ASSERT_EQ(faults.size(), 1u);
+    const ship::FaultSpec& f = faults[0];
+    ++drawn[f.name];
+    const Trace run = Record(*plant, seed);
+    ASSERT_EQ(run.size(), 3600u);
+    for (const std::string& flag : flags) {
+      const bool is_drawn = flag == "fault_" + f.name;
+      int raised = 0, first = -1;
+      for (std::size_t k = 0; k < run.size(); ++k) {
+        const double t = static_cast<double>(k);
+        const bool active = is_drawn && t >= f.start && t < f.start + f.duration;
+        ASSERT_EQ(run.At(flag, k), active ? 1.0 : 0.0) << flag << " at sample " << k;
+        if (active && first < 0) first = static_cast<int>(k);
+        raised += active ? 1 : 0;
+      }
+      if (!is_drawn) continue;
+      // Apart from the parser's draw: the interval lies in the ranges of the file (onset in
+      // 800..2800 s, 300..600 s long, at 1 s samples).
+      EXPECT_GE(first, 800);
+      EXPECT_LE(first, 2800);
+      EXPECT_GE(raised, 300);
+      EXPECT_LE(raised, 601);
+    }
+  }
+  // 40 runs of 4 lines alike: each line drawn (P(a line never is) = 4 * 0.75^40 = 4e-5).
+  EXPECT_EQ(drawn.size(), 4u);
+}
+
+TEST(ShipPropulsion, DrawnSizesAreTheOffsetsTheSensorsRead) {
+  // Noise off: theta_m - theta and n_m - n are the drawn sizes while the faults are active.
+  const std::string scenario =
+      Combinator(0.7, 400,
+                 "fault = pitch_sensor 100..200 50..80 0.05..0.15 sign=random\n"
+                 "fault = shaft_speed_high 50..300 20..30 0.1..0.3\n");
+  TempDir dir;
+  const auto plant = MakeShip(dir, scenario);
+  int positive = 0, negative = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const std::vector<ship::FaultSpec> faults = FaultsOfRun(scenario, seed);
+    ASSERT_EQ(faults.size(), 2u);
+    const ship::FaultSpec &pitch = faults[0], &shaft = faults[1];
+    EXPECT_GE(std::abs(pitch.size), 0.05);
+    EXPECT_LE(std::abs(pitch.size), 0.15);
+    (pitch.size > 0.0 ? positive : negative) += 1;
+    const Trace run = Record(*plant, seed);
+    for (std::size_t k = 0; k < run.size(); ++k) {
+      const double t = static_cast<double>(k);
+      const bool pitch_on = t >= pitch.start && t < pitch.start + pitch.duration;
+      const bool shaft_on = t >= shaft.start && t < shaft.start + shaft.duration;
+      ASSERT_NEAR(run.At("theta_m", k) - run.At("theta", k), pitch_on ? pitch.size : 0.0, 1e-12)
+          << "sample " << k;
+      ASSERT_NEAR(run.At("n_m", k) - run.At("n", k), shaft_on ? shaft.size : 0.0, 1e-12)
+          << "sample " << k;
+    }
+  }
+  // Both signs among 20 runs (P(not) = 2 / 2^20).
+  EXPECT_GT(positive, 0);
+  EXPECT_GT(negative, 0);
+}
+
+TEST(ShipPropulsion, FaultDrawsDoNotDependOnTheNoise) {
+  // The same seed with and without noise and sea force: the same fault and the same staircase.
+  TempDir dir;
+  const auto quiet = MakeShip(dir, MonteCarlo(), "noise = false\n");
+  const auto noisy = MakeShip(dir, MonteCarlo(), "noise = true\nt_ext_sigma = 18000\n");
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Trace a = Record(*quiet, seed), b = Record(*noisy, seed);
+    for (const std::string& flag : FlagNames(*quiet)) EXPECT_EQ(a.Column(flag), b.Column(flag));
+    EXPECT_EQ(a.Column("lever"), b.Column("lever"));
+  }
+}
+
+TEST(ShipPropulsion, FaultDrawsLeaveTheNoiseAndTheStaircaseAlone) {
+  // The Monte-Carlo scenario against the same one without its fault lines, noise on: the same
+  // staircase, every channel the same until the drawn fault starts, and the same noise after.
+  const std::string faulty = MonteCarlo();
+  const std::string clean =
+      Combinator(0.7, 3600, "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 600\n");
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const ship::FaultSpec f = FaultsOfRun(faulty, seed).at(0);
+    const Trace a = Simulate(faulty, "noise = true\n", seed);
+    const Trace b = Simulate(clean, "noise = true\n", seed);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.Column("lever"), b.Column("lever"));
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      for (const std::string& channel : b.names) {
+        if (static_cast<double>(k) < f.start) {
+          ASSERT_EQ(a.At(channel, k), b.At(channel, k)) << channel << " at sample " << k;
+        }
+      }
+      // U_m - U is the noise alone (no fault acts on U_m).
+      ASSERT_NEAR(a.At("U_m", k) - a.At("U", k), b.At("U_m", k) - b.At("U", k), 1e-12)
+          << "sample " << k;
+    }
+  }
+}
+
+TEST(ShipPropulsion, FaultDrawsAreUncorrelatedWithTheStaircase) {
+  // Each run's first lever change (the first dwell, 200..600 s) and its fault's onset (0..900 s),
+  // both read off the plant's channels: drawn from generators of their own, so over n runs their
+  // correlation is about N(0, 1 / n); within 5 of its standard deviations of 0.
+  TempDir dir;
+  const auto plant =
+      MakeShip(dir, Combinator(0.7, 1000,
+                               "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 600\n"
+                               "fault = engine_gain 0..900 10\n"));
+  std::vector<double> change, onset;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    const Trace run = Record(*plant, seed);
+    const std::vector<double> lever = run.Column("lever"), flag = run.Column("fault_engine_gain");
+    const auto first_change =
+        std::find_if(lever.begin() + 1, lever.end(), [&](double v) { return v != lever.front(); });
+    const auto first_on = std::find(flag.begin(), flag.end(), 1.0);
+    ASSERT_NE(first_change, lever.end()) << "seed " << seed;
+    ASSERT_NE(first_on, flag.end()) << "seed " << seed;
+    change.push_back(static_cast<double>(first_change - lever.begin()));
+    onset.push_back(static_cast<double>(first_on - flag.begin()));
+  }
+  const ::fdi::testing::MeanStd a = ::fdi::testing::TwoPass(change),
+                                b = ::fdi::testing::TwoPass(onset);
+  double covariance = 0.0;
+  for (std::size_t i = 0; i < change.size(); ++i) {
+    covariance += (change[i] - a.mean) * (onset[i] - b.mean);
+  }
+  const double n = static_cast<double>(change.size());
+  const double correlation = covariance / (n - 1.0) / (a.std * b.std);
+  EXPECT_NEAR(correlation, 0.0, 5.0 / std::sqrt(n));
+}
+
+TEST(ShipPropulsion, SameSeedRepeatsTheDrawnFaultAndAnotherSeedDrawsAnother) {
+  TempDir dir;
+  const auto first = MakeShip(dir, MonteCarlo(), "noise = true\n");
+  const auto second = MakeShip(dir, MonteCarlo(), "noise = true\n");
+  const Trace a = Record(*first, 5);
+  const Trace again = Record(*first, 5);  // restarted
+  const Trace other_plant = Record(*second, 5);
+  EXPECT_EQ(a.rows, again.rows);
+  EXPECT_EQ(a.rows, other_plant.rows);
+  const Trace b = Record(*first, 6);
+  bool flags_differ = false;
+  for (const std::string& flag : FlagNames(*first))
+    flags_differ |= a.Column(flag) != b.Column(flag);
+  EXPECT_TRUE(flags_differ);
 }
 
 }  // namespace
