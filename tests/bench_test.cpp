@@ -52,8 +52,8 @@ EpisodeResult Episode(const std::string& fault, bool detected, double delay,
   return e;
 }
 
-RunResult MakeRun(std::vector<EpisodeResult> episodes, std::int64_t false_alarms, double fault_free_s,
-              double blind_s) {
+RunResult MakeRun(std::vector<EpisodeResult> episodes, std::int64_t false_alarms,
+                  double fault_free_s, double blind_s) {
   RunResult r;
   r.metrics.episodes = std::move(episodes);
   r.metrics.false_alarms = false_alarms;
@@ -73,7 +73,7 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
   b.results = {
       // chain a: gain detected after 10, 30 and 20 s (two isolated right), one sensor fault missed
       MakeRun({Episode("gain", true, 10.0, "gain"), Episode("sensor", false, 0.0, "")}, 1, 1800.0,
-          100.0),
+              100.0),
       MakeRun({Episode("gain", true, 30.0, "other")}, 0, 1800.0, 0.0),
       MakeRun({Episode("gain", true, 20.0, "gain")}, 2, 3600.0, 50.0),
       // chain b: gain missed twice, detected once at 40 s unisolated; the sensor fault at 5 s
@@ -120,7 +120,8 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
   EXPECT_THAT(table.str(), HasSubstr("| a | sensor | 3 | 1 | 0 | 0 | - | - | - |"));
 }
 
-// ---- Campaigns on the ship plant -------------------------------------------------------------------
+// ---- Campaigns on the ship plant
+// -------------------------------------------------------------------
 
 // A ship chain with a linear model of the speed (fast to train), judged by fixed limits and by a
 // CUSUM, or by a dummy.
@@ -168,12 +169,13 @@ std::unique_ptr<ShipCampaign> MakeShipCampaign(const std::string& extra_chains) 
   testing::WriteText(dir / "fixed.ini", ShipChain(dir, kFixedJudge));
   testing::WriteText(dir / "cusum.ini", ShipChain(dir, kCusumJudge));
   c->file = dir / "campaign.ini";
-  testing::WriteText(c->file, "[campaign]\ntrain = yes\n"
-                              "[generator]\nscenario = test.ini\nruns = 7\nbase_seed = 40\n"
-                              "[chain.fixed]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
-                              "values = 3 5\n"
-                              "[chain.cusum]\nconfig = cusum.ini\n" +
-                                  extra_chains);
+  testing::WriteText(c->file,
+                     "[campaign]\ntrain = yes\n"
+                     "[generator]\nscenario = test.ini\nruns = 7\nbase_seed = 40\n"
+                     "[chain.fixed]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
+                     "values = 3 5\n"
+                     "[chain.cusum]\nconfig = cusum.ini\n" +
+                         extra_chains);
   return c;
 }
 
@@ -220,9 +222,9 @@ TEST(Bench, ResultsDoNotDependOnThreadsOrShardsAndMatchAFreshChainPerRun) {
   }
   EXPECT_EQ(shards[0].jobs.size() + shards[1].jobs.size() + shards[2].jobs.size(), 21u);
   // Through JSON, as `fdi bench merge` reads them, in any order.
-  std::vector<BenchResults> read{
-      BenchResults::FromJson(shards[2].ToJson(), "s3"), BenchResults::FromJson(shards[0].ToJson(), "s1"),
-      BenchResults::FromJson(shards[1].ToJson(), "s2")};
+  std::vector<BenchResults> read{BenchResults::FromJson(shards[2].ToJson(), "s3"),
+                                 BenchResults::FromJson(shards[0].ToJson(), "s1"),
+                                 BenchResults::FromJson(shards[1].ToJson(), "s2")};
   const BenchResults merged = MergeShards(read, {"s3", "s1", "s2"});
   EXPECT_EQ(Comparable(merged), Comparable(serial));
 
@@ -280,16 +282,19 @@ TEST(Bench, ResultsDoNotDependOnThreadsOrShardsAndMatchAFreshChainPerRun) {
 }
 
 TEST(Bench, TheDummiesDetectAllOrNothingWithTheFalseAlarmsExpected) {
-  const auto c = MakeShipCampaign("[chain.never]\nconfig = never.ini\n"
-                                  "[chain.always]\nconfig = always.ini\n");
+  const auto c = MakeShipCampaign(
+      "[chain.never]\nconfig = never.ini\n"
+      "[chain.always]\nconfig = always.ini\n");
   testing::WriteText(c->dir / "never.ini",
-                     ShipChain(c->dir.path(), "[detector.never]\nplugin = never_alarm\ninput = r_U\n"
-                                       "[test.speed]\nresidual = r_U\ndetector = detector.never\n"
-                                       "faults = engine_gain\n"));
+                     ShipChain(c->dir.path(),
+                               "[detector.never]\nplugin = never_alarm\ninput = r_U\n"
+                               "[test.speed]\nresidual = r_U\ndetector = detector.never\n"
+                               "faults = engine_gain\n"));
   testing::WriteText(c->dir / "always.ini",
-                     ShipChain(c->dir.path(), "[detector.always]\nplugin = always_alarm\ninput = r_U\n"
-                                       "[test.speed]\nresidual = r_U\ndetector = detector.always\n"
-                                       "faults = engine_gain\n"));
+                     ShipChain(c->dir.path(),
+                               "[detector.always]\nplugin = always_alarm\ninput = r_U\n"
+                               "[test.speed]\nresidual = r_U\ndetector = detector.always\n"
+                               "faults = engine_gain\n"));
   const Campaign campaign = Campaign::FromFile(c->file, {});
   std::ostringstream log;
   BenchOptions options;
@@ -318,7 +323,8 @@ TEST(Bench, TheDummiesDetectAllOrNothingWithTheFalseAlarmsExpected) {
   EXPECT_EQ(always->isolation_accuracy, 1.0);
 }
 
-// ---- The campaign file ---------------------------------------------------------------------------
+// ---- The campaign file
+// ---------------------------------------------------------------------------
 
 std::string CampaignError(const std::string& text) {
   testing::TempDir dir;
@@ -326,6 +332,22 @@ std::string CampaignError(const std::string& text) {
   testing::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
   testing::WriteText(dir / "c.ini", text);
   return testing::ConfigErrorOf([&] { Campaign::FromFile(dir / "c.ini", {}); });
+}
+
+TEST(Bench, AnUnknownSweptKeyNamesTheChainAndTheKey) {
+  testing::TempDir dir;
+  WriteShipScenarios(dir.path());
+  testing::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
+  testing::WriteText(dir / "c.ini",
+                     "[campaign]\ntrain = no\n[generator]\nscenario = test.ini\n"
+                     "runs = 2\n[chain.a]\nconfig = fixed.ini\n"
+                     "sweep = threshold.fixed.kk\nvalues = 3\n");
+  const Campaign campaign = Campaign::FromFile(dir / "c.ini", {});
+  std::ostringstream log;
+  const std::string m =
+      testing::ConfigErrorOf([&] { RunCampaign(campaign, Loader(), BenchOptions{}, log); });
+  EXPECT_THAT(m, HasSubstr("chain a@3: "));
+  EXPECT_THAT(m, HasSubstr("has no key 'kk'; did you mean 'k'?"));
 }
 
 TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
@@ -345,6 +367,9 @@ TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
               HasSubstr("'3-1' is not a seed or a range"));
   EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfig = fixed.ini\nset = threshold.fixed\n"),
               HasSubstr("expected section.key=value"));
+  EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
+                                   "values = 3 4 3\n"),
+              HasSubstr("two chains are named a@3"));
 }
 
 }  // namespace

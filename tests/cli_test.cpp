@@ -149,11 +149,13 @@ std::string WithoutTimes(const std::string& csv) {
 TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
   testing::TempDir dir;
   const std::string example = std::string(FDI_SOURCE_DIR) + "/examples/synthetic/chain.ini";
-  testing::WriteText(dir / "c.ini", "[campaign]\nname = synth\n[scenarios]\nseeds = 1-5\n"
-                                    "[chain.limits]\nconfig = " + example +
-                                        "\nsweep = threshold.y.k\nvalues = 3 5 8\n"
-                                        "[chain.wide]\nconfig = " + example +
-                                        "\nset = threshold.y.k=1e6\n");
+  testing::WriteText(dir / "c.ini",
+                     "[campaign]\nname = synth\n[scenarios]\nseeds = 1-5\n"
+                     "[chain.limits]\nconfig = " +
+                         example +
+                         "\nsweep = threshold.y.k\nvalues = 3 5 8\n"
+                         "[chain.wide]\nconfig = " +
+                         example + "\nset = threshold.y.k=1e6\n");
   const std::string campaign = (dir / "c.ini").string();
   const Result whole = Fdi("bench " + campaign + " -j 2 -o " + (dir / "whole").string());
   ASSERT_EQ(whole.status, 0) << whole.output;
@@ -178,10 +180,11 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
   ASSERT_EQ(merged.status, 0) << merged.output;
   EXPECT_EQ(WithoutTimes(testing::ReadText(dir / "merged/bench.csv")),
             WithoutTimes(testing::ReadText(dir / "whole/bench.csv")));
-  EXPECT_EQ(testing::ReadText(dir / "merged/curve.csv"), testing::ReadText(dir / "whole/curve.csv"));
+  EXPECT_EQ(testing::ReadText(dir / "merged/curve.csv"),
+            testing::ReadText(dir / "whole/curve.csv"));
 
-  const Result missing = Fdi("bench merge " + (dir / "s1.json").string() + " -o " +
-                             (dir / "m2").string());
+  const Result missing =
+      Fdi("bench merge " + (dir / "s1.json").string() + " -o " + (dir / "m2").string());
   EXPECT_EQ(missing.status, 1);
   EXPECT_THAT(missing.output, HasSubstr("the shards miss job 1 of 20"));
   const Result bad_shard = Fdi("bench " + campaign + " --shard 3/2");

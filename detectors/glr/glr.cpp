@@ -21,17 +21,15 @@
 #include <string>
 #include <vector>
 
+#include "../common/mean_change.hpp"
 #include "fdi/plugin.hpp"
-#include "fdi/running_stats.hpp"
 
 namespace fdi::plugins {
 
 class Glr final : public ChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
-    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
-    s.Optional("target", ParamType::kDouble, "input unit",
-               "In-control mean mu0 (default: its mean on fault-free data)");
+    detail::DeclareInputAndTarget(s);
     s.Optional("sigma", ParamType::kDouble, "input unit",
                "In-control standard deviation (> 0; default: its value on fault-free data)");
     s.Add("window", 100, "samples", "Change times considered: the last W samples").Min(1).Max(1e6);
@@ -44,15 +42,12 @@ class Glr final : public ChangeDetector {
         window_(static_cast<std::size_t>(p.GetInt("window"))),
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
+        calib_(p),
         ring_(window_, 0.0),
         inv_n_(window_) {
     DeclareInput(p.GetString("input"));
     DeclareOutput(section() + ".g");
     for (std::size_t n = 1; n <= window_; ++n) inv_n_[n - 1] = 1.0 / static_cast<double>(n);
-    if (p.Has("target")) {
-      mu0_ = p.GetDouble("target");
-      have_target_ = true;
-    }
     if (p.Has("sigma")) {
       sigma_ = p.GetDouble("sigma");
       if (!(sigma_ > 0.0)) {
@@ -62,11 +57,11 @@ class Glr final : public ChangeDetector {
       have_sigma_ = true;
       inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
     }
-    calibrated_ = have_target_ && have_sigma_;
+    calibrated_ = calib_.have_target() && have_sigma_;
   }
 
  private:
-  std::string Who() const { return "[" + section() + "] (plugin glr)"; }
+  std::string Who() const { return detail::Who(section(), "glr"); }
 
   void DoReset() override {
     next_ = 0;
@@ -75,7 +70,7 @@ class Glr final : public ChangeDetector {
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
     FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
-    ring_[next_] = in[0] - mu0_;
+    ring_[next_] = in[0] - calib_.mu0();
     next_ = next_ + 1 == window_ ? 0 : next_ + 1;
     count_ = std::min(count_ + 1, window_);
     // S_n over the last n samples, newest first: n = 1 is ring_[next_ - 1].
@@ -95,40 +90,31 @@ class Glr final : public ChangeDetector {
   }
 
   bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
+  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
   void DoFinishCalibration() override {
-    if (stats_.count() < 2) {
-      throw Error(Who() + ": calibration saw " + std::to_string(stats_.count()) +
-                  " fault-free samples; it needs at least 2.");
-    }
+    calib_.RequireSamples(Who());
     if (!have_sigma_) {
-      if (!(stats_.stddev() > 0.0)) {
+      if (!(calib_.stats().stddev() > 0.0)) {
         throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0); " +
                     "set sigma.");
       }
-      sigma_ = stats_.stddev();
+      sigma_ = calib_.stats().stddev();
       inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
     }
-    if (!have_target_) mu0_ = stats_.mean();
+    calib_.ResolveMu0();
     calibrated_ = true;
     DoReset();
   }
   nlohmann::json DoCalibration() const override {
-    if (stats_.count() == 0) return {};
-    return {{"samples", stats_.count()},
-            {"mean", stats_.mean()},
-            {"stddev", stats_.stddev()},
-            {"mu0", mu0_},
-            {"sigma", sigma_}};
+    return calib_.Json({{"stddev", calib_.stats().stddev()}, {"sigma", sigma_}});
   }
 
   std::size_t window_;
   double threshold_;
   bool restart_;
-  bool have_target_ = false;
+  detail::MeanCalibration calib_;
   bool have_sigma_ = false;
   bool calibrated_ = false;
-  double mu0_ = 0.0;
   double sigma_ = 0.0;
   double inv_two_variance_ = 0.0;
   // Run state: the last min(W, N_k) values of x - mu0, in a ring whose next slot is next_.
@@ -136,7 +122,6 @@ class Glr final : public ChangeDetector {
   std::size_t next_ = 0;
   std::size_t count_ = 0;
   std::vector<double> inv_n_;  // 1 / n for n = 1..W
-  RunningStats stats_;
 };
 
 }  // namespace fdi::plugins

@@ -10,35 +10,28 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <limits>
-#include <random>
-#include <span>
 #include <string>
 #include <vector>
 
-#include "fdi/config.hpp"
-#include "fdi/error.hpp"
-#include "fdi/loader.hpp"
-#include "fdi/stage.hpp"
-#include "fdi_test_support.hpp"
+#include "detector_test_support.hpp"
 
 namespace fdi {
 namespace {
 
+using ::fdi::testing::Calibrate;
 using ::fdi::testing::ConfigErrorOf;
+using ::fdi::testing::DetectorUnderTest;
 using ::fdi::testing::ErrorOf;
+using ::fdi::testing::FirstAlarmAfterStep;
 using ::fdi::testing::Gaussian;
 using ::fdi::testing::MakeStage;
 using ::fdi::testing::MeanStd;
-using ::fdi::testing::TwoPass;
 using ::testing::HasSubstr;
 
-std::string Ini(const std::string& keys) {
-  return "[detector.g]\nplugin = glr\ninput = r\n" + keys;
-}
+const DetectorUnderTest kGlr{"glr", "detector.g"};
 
 Instance<ChangeDetector> MakeGlr(const std::string& keys) {
-  return MakeStage<ChangeDetector>(Ini(keys), "detector.g");
+  return kGlr.Make(keys);
 }
 
 struct Out {
@@ -48,14 +41,8 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  std::vector<double> out(d.outputs().size(), std::numeric_limits<double>::quiet_NaN());
-  const bool active = d.Update(std::span<const double>(&x, 1), out);
-  return {active, out[0], out[1]};
-}
-
-void Calibrate(ChangeDetector& d, const std::vector<double>& x) {
-  for (const double v : x) d.ObserveCalibration(std::span<const double>(&v, 1));
-  d.FinishCalibration();
+  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  return {s.active, s.out[0], s.out[1]};
 }
 
 // The definition, by brute force: for the samples x[begin..k] (those since the last restart), the
@@ -83,17 +70,9 @@ double BruteForceG(const std::vector<double>& x, std::size_t begin, std::size_t 
   return ::testing::AssertionFailure() << actual << " differs from " << expected;
 }
 
-// In-control stretches and shifted ones both ways.
+// In-control stretches of 300 samples and shifted ones both ways.
 std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma);
-  std::vector<double> x(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t stretch = (k / 300) % 3;
-    const double shift = stretch == 1 ? 0.8 * sigma : (stretch == 2 ? -0.6 * sigma : 0.0);
-    x[k] = mu0 + shift + noise(rng);
-  }
-  return x;
+  return ::fdi::testing::ShiftedNoise(n, mu0, sigma, seed, 300, 0.8, -0.6);
 }
 
 TEST(Glr, DeclaresActiveAndG) {
@@ -148,18 +127,6 @@ TEST(Glr, WindowOfOneIsTheSquaredStandardisedSample) {
   }
 }
 
-// Index (from the step) of the first active sample for a noise-free step of size `step` after
-// `before` samples at mu0, or -1.
-int FirstAlarmAfterStep(ChangeDetector& d, double mu0, double step, int before = 100) {
-  for (int k = 0; k < before; ++k) {
-    if (Update(d, mu0).active) return -1;
-  }
-  for (int j = 1; j <= 1000; ++j) {
-    if (Update(d, mu0 + step).active) return j;
-  }
-  return -1;
-}
-
 TEST(Glr, UpwardStepIsDetectedAfterTheComputedDelay) {
   // j step samples of d = 0.8: the best change time is the step, g = j d^2 / (2 sigma^2)
   // = 1.28 j with sigma = 0.5, above 10 first at j = 8.
@@ -193,20 +160,13 @@ TEST(Glr, WithoutRestartStaysActiveOnASustainedStep) {
   // d = 1.1, sigma = 1: g = 0.605 j > 10 first at j = 17, and g only grows up to W = 100.
   const auto d = MakeGlr("target = 0\nsigma = 1\nthreshold = 10\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.1), 17);
-  for (int j = 18; j <= 300; ++j) ASSERT_TRUE(Update(*d, 1.1).active) << j;
+  ::fdi::testing::ExpectActiveOnSamples(*d, 1.1, 18, 300);
 }
 
 TEST(Glr, RestartGivesOneActiveSampleEverySeventeenOnASustainedStep) {
   // After each alarm the window empties, so g = 0.605 j counts again from the next sample.
   const auto d = MakeGlr("target = 0\nsigma = 1\nthreshold = 10\nrestart = true\n");
-  std::vector<int> alarms;
-  for (int j = 1; j <= 1700; ++j) {
-    if (Update(*d, 1.1).active) alarms.push_back(j);
-  }
-  ASSERT_EQ(alarms.size(), 100u);
-  for (std::size_t i = 0; i < alarms.size(); ++i) {
-    EXPECT_EQ(alarms[i], 17 * static_cast<int>(i + 1));
-  }
+  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.1, 17);
 }
 
 TEST(Glr, NoisyStepsAreDetectedShortlyAfterTheChange) {
@@ -216,19 +176,12 @@ TEST(Glr, NoisyStepsAreDetectedShortlyAfterTheChange) {
   // the change time at the step alone gives S_40^2 / 80 > 20 unless S_40 ~ N(80, 40) falls below
   // 40, 6.3 standard deviations down. The first alarm must be the brute force's, at or after the
   // change and within 40 samples of it.
-  for (const double step : {2.0, -2.0}) {
-    const auto d = MakeGlr("target = 0\nsigma = 1\nthreshold = 20\n");
-    std::vector<double> x = Gaussian(1100, 0.0, 1.0, step > 0 ? 43 : 44);
-    for (std::size_t k = 1000; k < x.size(); ++k) x[k] += step;
-    int first = -1;
-    for (std::size_t k = 0; k < x.size() && first < 0; ++k) {
-      const bool expected = BruteForceG(x, 0, k, 100, 0.0, 1.0) > 20.0;
-      ASSERT_EQ(Update(*d, x[k]).active, expected) << "sample " << k;
-      if (expected) first = static_cast<int>(k);
-    }
-    EXPECT_GE(first, 1000) << "step " << step;
-    EXPECT_LE(first, 1040) << "step " << step;
-  }
+  ::fdi::testing::ExpectNoisyStepsDetectedWithin40Samples(
+      kGlr, "target = 0\nsigma = 1\nthreshold = 20\n", 43, 44, [] {
+        return [](const std::vector<double>& x, std::size_t k) {
+          return BruteForceG(x, 0, k, 100, 0.0, 1.0) > 20.0;
+        };
+      });
 }
 
 TEST(Glr, StaysExactOverMillionsOfSamplesOnALargeOffset) {
@@ -283,16 +236,10 @@ TEST(Glr, CalibrationRecoversMu0AndSigma) {
   Calibrate(*d, x);
   EXPECT_FALSE(d->needs_calibration());
 
-  const MeanStd expected = TwoPass(x);
   const nlohmann::json c = d->calibration();
-  EXPECT_EQ(c.at("samples").get<std::size_t>(), n);
-  EXPECT_NEAR(c.at("mean").get<double>(), expected.mean, 1e-12);
+  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
   EXPECT_NEAR(c.at("stddev").get<double>(), expected.std, 1e-12);
-  EXPECT_NEAR(c.at("mu0").get<double>(), expected.mean, 1e-12);
-  EXPECT_NEAR(c.at("sigma").get<double>(), expected.std, 1e-12);
-  EXPECT_NEAR(c.at("mu0").get<double>(), 2.0, 4.0 * 0.5 / std::sqrt(static_cast<double>(n)));
-  EXPECT_NEAR(c.at("sigma").get<double>(), 0.5,
-              4.0 * 0.5 / std::sqrt(2.0 * static_cast<double>(n - 1)));
+  ::fdi::testing::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
 
   // One sample 3 sigma above the mean: g = 3^2 / 2.
   EXPECT_NEAR(Update(*d, expected.mean + 3.0 * expected.std).g, 4.5, 1e-12);
@@ -332,18 +279,11 @@ TEST(Glr, SigmaAloneCalibratesMu0Only) {
 }
 
 TEST(Glr, TargetAndSigmaNeedNoCalibration) {
-  const auto d = MakeGlr("target = 1\nsigma = 2\n");
-  EXPECT_FALSE(d->needs_calibration());
-  EXPECT_TRUE(d->calibration().empty());
+  ::fdi::testing::ExpectNoCalibration(kGlr, "target = 1\nsigma = 2\n");
 }
 
 TEST(Glr, FewerThanTwoCalibrationSamplesIsAnError) {
-  for (const std::size_t n : {0u, 1u}) {
-    const auto d = MakeGlr("");
-    const std::string message = ErrorOf([&] { Calibrate(*d, std::vector<double>(n, 1.0)); });
-    EXPECT_THAT(message, HasSubstr("[detector.g] (plugin glr): calibration saw " +
-                                   std::to_string(n) + " fault-free samples; it needs at least 2"));
-  }
+  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kGlr);
 }
 
 TEST(Glr, ConstantCalibrationDataWithoutSigmaIsAnError) {
@@ -376,10 +316,7 @@ TEST(Glr, SigmaMustBePositive) {
 
 // The message Resolve gives for the section built from `keys`, or "".
 std::string ResolveError(const std::string& keys) {
-  const PluginLoader loader = PluginLoader::BuiltIn();
-  const auto plugin = loader.Open("glr");
-  const Config config = Config::FromText(Ini(keys), "test.ini", "/tmp");
-  return ErrorOf([&] { Resolve(config, "detector.g", plugin->schema(), plugin->name()); });
+  return kGlr.ResolveError(keys);
 }
 
 TEST(Glr, BadWindowAndThresholdAreRejected) {

@@ -20,39 +20,34 @@
 #include <cmath>
 #include <string>
 
+#include "../common/mean_change.hpp"
 #include "fdi/plugin.hpp"
-#include "fdi/running_stats.hpp"
 
 namespace fdi::plugins {
 
 class PageHinkley final : public ChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
-    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
-    s.Optional("target", ParamType::kDouble, "input unit",
-               "In-control mean mu0 (default: its mean on fault-free data)");
+    detail::DeclareInputAndTarget(s);
     s.Add("delta", 0.5, "input unit or sigma",
           "Tolerance delta subtracted from each deviation: half the smallest change to detect")
         .Min(0.0);
     s.Add("threshold", 5.0, "input unit or sigma", "Alarm threshold lambda").Min(1e-12);
-    s.Add("scale", "absolute", "", "Units of delta and threshold").Choices({"absolute", "sigma"});
-    s.Add("restart", false, "", "Start both tests over after each detection");
+    detail::DeclareScaleAndRestart(s, "Units of delta and threshold",
+                                   "Start both tests over after each detection");
   }
 
   explicit PageHinkley(const Params& p)
       : ChangeDetector(p),
         delta_(p.GetDouble("delta")),
         threshold_(p.GetDouble("threshold")),
-        sigma_units_(p.GetString("scale") == "sigma"),
-        restart_(p.GetBool("restart")) {
+        sigma_units_(detail::SigmaUnits(p)),
+        restart_(p.GetBool("restart")),
+        calib_(p) {
     DeclareInput(p.GetString("input"));
     DeclareOutput(section() + ".ph_pos");
     DeclareOutput(section() + ".ph_neg");
-    if (p.Has("target")) {
-      mu0_ = p.GetDouble("target");
-      have_target_ = true;
-    }
-    calibrated_ = have_target_ && !sigma_units_;
+    calibrated_ = calib_.have_target() && !sigma_units_;
     if (calibrated_) {
       delta_abs_ = delta_;
       lambda_ = threshold_;
@@ -60,7 +55,7 @@ class PageHinkley final : public ChangeDetector {
   }
 
  private:
-  std::string Who() const { return "[" + section() + "] (plugin page_hinkley)"; }
+  std::string Who() const { return detail::Who(section(), "page_hinkley"); }
 
   void DoReset() override {
     started_ = false;
@@ -70,7 +65,7 @@ class PageHinkley final : public ChangeDetector {
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
     FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
-    const double e = in[0] - mu0_;
+    const double e = in[0] - calib_.mu0();
     if (started_) {
       ph_pos_ = std::max(0.0, ph_pos_ + e - delta_abs_);
       ph_neg_ = std::max(0.0, ph_neg_ - e - delta_abs_);
@@ -88,18 +83,15 @@ class PageHinkley final : public ChangeDetector {
   }
 
   bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
+  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
   void DoFinishCalibration() override {
-    if (stats_.count() < 2) {
-      throw Error(Who() + ": calibration saw " + std::to_string(stats_.count()) +
-                  " fault-free samples; it needs at least 2.");
-    }
-    sigma_ = stats_.stddev();
+    calib_.RequireSamples(Who());
+    sigma_ = calib_.stats().stddev();
     if (sigma_units_ && !(sigma_ > 0.0)) {
       throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0), so " +
                   "scale = sigma gives a zero threshold; use scale = absolute.");
     }
-    if (!have_target_) mu0_ = stats_.mean();
+    calib_.ResolveMu0();
     const double unit = sigma_units_ ? sigma_ : 1.0;
     delta_abs_ = delta_ * unit;
     lambda_ = threshold_ * unit;
@@ -107,25 +99,21 @@ class PageHinkley final : public ChangeDetector {
     DoReset();
   }
   nlohmann::json DoCalibration() const override {
-    if (stats_.count() == 0) return {};
-    return {{"samples", stats_.count()}, {"mean", stats_.mean()}, {"sigma", sigma_}, {"mu0", mu0_},
-            {"delta", delta_abs_},       {"threshold", lambda_}};
+    return calib_.Json({{"sigma", sigma_}, {"delta", delta_abs_}, {"threshold", lambda_}});
   }
 
   double delta_;
   double threshold_;
   bool sigma_units_;
   bool restart_;
-  bool have_target_ = false;
+  detail::MeanCalibration calib_;
   bool calibrated_ = false;
-  double mu0_ = 0.0;
   double delta_abs_ = 0.0;
   double lambda_ = 0.0;
   // Run state: whether a sample was seen since Reset, and ph+_k, ph-_k.
   bool started_ = false;
   double ph_pos_ = 0.0;
   double ph_neg_ = 0.0;
-  RunningStats stats_;
   double sigma_ = 0.0;
 };
 

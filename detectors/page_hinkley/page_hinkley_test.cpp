@@ -9,34 +9,28 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <random>
-#include <span>
 #include <string>
 #include <vector>
 
-#include "fdi/config.hpp"
-#include "fdi/error.hpp"
-#include "fdi/loader.hpp"
-#include "fdi/stage.hpp"
-#include "fdi_test_support.hpp"
+#include "detector_test_support.hpp"
 
 namespace fdi {
 namespace {
 
+using ::fdi::testing::Calibrate;
 using ::fdi::testing::ConfigErrorOf;
+using ::fdi::testing::DetectorUnderTest;
 using ::fdi::testing::ErrorOf;
+using ::fdi::testing::FirstAlarmAfterStep;
 using ::fdi::testing::Gaussian;
 using ::fdi::testing::MakeStage;
 using ::fdi::testing::MeanStd;
-using ::fdi::testing::TwoPass;
 using ::testing::HasSubstr;
 
-std::string Ini(const std::string& keys) {
-  return "[detector.p]\nplugin = page_hinkley\ninput = r\n" + keys;
-}
+const DetectorUnderTest kPh{"page_hinkley", "detector.p"};
 
 Instance<ChangeDetector> MakePh(const std::string& keys) {
-  return MakeStage<ChangeDetector>(Ini(keys), "detector.p");
+  return kPh.Make(keys);
 }
 
 struct Out {
@@ -47,14 +41,8 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  std::vector<double> out(d.outputs().size(), std::numeric_limits<double>::quiet_NaN());
-  const bool active = d.Update(std::span<const double>(&x, 1), out);
-  return {active, out[0], out[1], out[2]};
-}
-
-void Calibrate(ChangeDetector& d, const std::vector<double>& x) {
-  for (const double v : x) d.ObserveCalibration(std::span<const double>(&v, 1));
-  d.FinishCalibration();
+  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  return {s.active, s.out[0], s.out[1], s.out[2]};
 }
 
 // The definition, the long way: the cumulative sums U_k = sum (x_i - mu0 - delta) and
@@ -93,17 +81,10 @@ struct Cusum {
   }
 };
 
-// In-control stretches and shifted ones both ways, so that both statistics rise and fall.
+// In-control stretches of 500 samples and shifted ones both ways, so that both statistics rise
+// and fall.
 std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma);
-  std::vector<double> x(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t stretch = (k / 500) % 3;
-    const double shift = stretch == 1 ? 1.2 * sigma : (stretch == 2 ? -0.9 * sigma : 0.0);
-    x[k] = mu0 + shift + noise(rng);
-  }
-  return x;
+  return ::fdi::testing::ShiftedNoise(n, mu0, sigma, seed, 500, 1.2, -0.9);
 }
 
 TEST(PageHinkley, DeclaresActiveAndBothStatistics) {
@@ -206,18 +187,6 @@ TEST(PageHinkley, DiffersFromTwoSidedCusumOnlyUntilTheCusumFirstReachesZero) {
   EXPECT_TRUE(merged_neg);
 }
 
-// Index (from the step) of the first active sample for a noise-free step of size `step` after
-// `before` samples at mu0, or -1.
-int FirstAlarmAfterStep(ChangeDetector& d, double mu0, double step, int before = 100) {
-  for (int k = 0; k < before; ++k) {
-    if (Update(d, mu0).active) return -1;
-  }
-  for (int j = 1; j <= 1000; ++j) {
-    if (Update(d, mu0 + step).active) return j;
-  }
-  return -1;
-}
-
 TEST(PageHinkley, UpwardStepIsDetectedAfterTheComputedDelay) {
   // In control U falls by delta a sample and is its own minimum, so ph+ = 0 when the step comes.
   // Each step sample then adds d - delta = 1.3 - 0.5 = 0.8: 0.8 j > 5 first at j = 7.
@@ -266,21 +235,14 @@ TEST(PageHinkley, StepNoLargerThanDeltaIsNeverDetected) {
 TEST(PageHinkley, WithoutRestartStaysActiveOnASustainedStep) {
   const auto d = MakePh("target = 0\ndelta = 0.5\nthreshold = 5\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
-  for (int j = 8; j <= 100; ++j) ASSERT_TRUE(Update(*d, 1.3).active) << j;
+  ::fdi::testing::ExpectActiveOnSamples(*d, 1.3, 8, 100);
 }
 
 TEST(PageHinkley, RestartGivesOneActiveSampleEveryEightOnASustainedStep) {
   // After each alarm the test starts over with no samples, so the first sample gives 0 again and
   // a sustained step of 1.3 (0.8 a sample over delta) alarms at 0.8 (j - 1) > 5, j = 8, 16, ...
   const auto d = MakePh("target = 0\ndelta = 0.5\nthreshold = 5\nrestart = true\n");
-  std::vector<int> alarms;
-  for (int j = 1; j <= 800; ++j) {
-    if (Update(*d, 1.3).active) alarms.push_back(j);
-  }
-  ASSERT_EQ(alarms.size(), 100u);
-  for (std::size_t i = 0; i < alarms.size(); ++i) {
-    EXPECT_EQ(alarms[i], 8 * static_cast<int>(i + 1));
-  }
+  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.3, 8);
 }
 
 TEST(PageHinkley, NoisyStepsAreDetectedShortlyAfterTheChange) {
@@ -291,20 +253,11 @@ TEST(PageHinkley, NoisyStepsAreDetectedShortlyAfterTheChange) {
   // gains 1.5 a sample on average (from ph >= 0): 40 samples give 60 +- 6.3, 7 standard
   // deviations above lambda. The first alarm must be the definition's, at or after the change
   // and within 40 samples of it.
-  for (const double step : {2.0, -2.0}) {
-    const auto d = MakePh("target = 0\ndelta = 0.5\nthreshold = 15\n");
-    DefinitionPh ref{0.0, 0.5, 15.0, {}, {}};
-    std::vector<double> x = Gaussian(1100, 0.0, 1.0, step > 0 ? 35 : 36);
-    for (std::size_t k = 1000; k < x.size(); ++k) x[k] += step;
-    int first = -1;
-    for (std::size_t k = 0; k < x.size() && first < 0; ++k) {
-      const bool expected = ref.Step(x[k]);
-      ASSERT_EQ(Update(*d, x[k]).active, expected) << "sample " << k;
-      if (expected) first = static_cast<int>(k);
-    }
-    EXPECT_GE(first, 1000) << "step " << step;
-    EXPECT_LE(first, 1040) << "step " << step;
-  }
+  ::fdi::testing::ExpectNoisyStepsDetectedWithin40Samples(
+      kPh, "target = 0\ndelta = 0.5\nthreshold = 15\n", 35, 36, [] {
+        return [ref = DefinitionPh{0.0, 0.5, 15.0, {}, {}}](
+                   const std::vector<double>& x, std::size_t k) mutable { return ref.Step(x[k]); };
+      });
 }
 
 TEST(PageHinkley, ResetStartsOver) {
@@ -325,15 +278,9 @@ TEST(PageHinkley, CalibrationRecoversMu0AndSigma) {
   Calibrate(*d, x);
   EXPECT_FALSE(d->needs_calibration());
 
-  const MeanStd expected = TwoPass(x);
   const nlohmann::json c = d->calibration();
-  EXPECT_EQ(c.at("samples").get<std::size_t>(), n);
-  EXPECT_NEAR(c.at("mean").get<double>(), expected.mean, 1e-12);
-  EXPECT_NEAR(c.at("mu0").get<double>(), expected.mean, 1e-12);
-  EXPECT_NEAR(c.at("sigma").get<double>(), expected.std, 1e-12);
-  EXPECT_NEAR(c.at("mu0").get<double>(), 2.0, 4.0 * 0.5 / std::sqrt(static_cast<double>(n)));
-  EXPECT_NEAR(c.at("sigma").get<double>(), 0.5,
-              4.0 * 0.5 / std::sqrt(2.0 * static_cast<double>(n - 1)));
+  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
+  ::fdi::testing::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
   EXPECT_NEAR(c.at("delta").get<double>(), expected.std, 1e-12);
   EXPECT_NEAR(c.at("threshold").get<double>(), 10.0 * expected.std, 1e-11);
 
@@ -368,18 +315,11 @@ TEST(PageHinkley, TargetWithSigmaScaleCalibratesSigmaOnly) {
 }
 
 TEST(PageHinkley, FixedTargetInAbsoluteUnitsNeedsNoCalibration) {
-  const auto d = MakePh("target = 1\n");
-  EXPECT_FALSE(d->needs_calibration());
-  EXPECT_TRUE(d->calibration().empty());
+  ::fdi::testing::ExpectNoCalibration(kPh, "target = 1\n");
 }
 
 TEST(PageHinkley, FewerThanTwoCalibrationSamplesIsAnError) {
-  for (const std::size_t n : {0u, 1u}) {
-    const auto d = MakePh("");
-    const std::string message = ErrorOf([&] { Calibrate(*d, std::vector<double>(n, 1.0)); });
-    EXPECT_THAT(message, HasSubstr("[detector.p] (plugin page_hinkley): calibration saw " +
-                                   std::to_string(n) + " fault-free samples; it needs at least 2"));
-  }
+  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kPh);
 }
 
 TEST(PageHinkley, ConstantCalibrationDataWithSigmaScaleIsAnError) {
@@ -405,10 +345,7 @@ TEST(PageHinkley, ResetKeepsTheCalibration) {
 
 // The message Resolve gives for the section built from `keys`, or "".
 std::string ResolveError(const std::string& keys) {
-  const PluginLoader loader = PluginLoader::BuiltIn();
-  const auto plugin = loader.Open("page_hinkley");
-  const Config config = Config::FromText(Ini(keys), "test.ini", "/tmp");
-  return ErrorOf([&] { Resolve(config, "detector.p", plugin->schema(), plugin->name()); });
+  return kPh.ResolveError(keys);
 }
 
 TEST(PageHinkley, BadScaleIsRejectedWithTheChoices) {

@@ -10,38 +10,33 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../common/mean_change.hpp"
 #include "fdi/plugin.hpp"
-#include "fdi/running_stats.hpp"
 
 namespace fdi::plugins {
 
 class TwoSidedCusum final : public ChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
-    s.Required("input", ParamType::kString, "", "The channel watched, e.g. a residual r_U");
-    s.Optional("target", ParamType::kDouble, "input unit",
-               "In-control mean mu0 (default: its mean on fault-free data)");
+    detail::DeclareInputAndTarget(s);
     s.Add("drift", 0.5, "input unit or sigma", "Drift nu: half the smallest change to detect")
         .Min(0.0);
     s.Add("threshold", 5.0, "input unit or sigma", "Alarm threshold h").Min(1e-12);
-    s.Add("scale", "absolute", "", "Units of drift and threshold").Choices({"absolute", "sigma"});
-    s.Add("restart", false, "", "Restart both sums at 0 after each detection");
+    detail::DeclareScaleAndRestart(s, "Units of drift and threshold",
+                                   "Restart both sums at 0 after each detection");
   }
 
   explicit TwoSidedCusum(const Params& p)
       : ChangeDetector(p),
         drift_(p.GetDouble("drift")),
         threshold_(p.GetDouble("threshold")),
-        sigma_units_(p.GetString("scale") == "sigma"),
-        restart_(p.GetBool("restart")) {
+        sigma_units_(detail::SigmaUnits(p)),
+        restart_(p.GetBool("restart")),
+        calib_(p) {
     DeclareInput(p.GetString("input"));
     DeclareOutput(section() + ".g_pos");
     DeclareOutput(section() + ".g_neg");
-    if (p.Has("target")) {
-      mu0_ = p.GetDouble("target");
-      have_target_ = true;
-    }
-    calibrated_ = have_target_ && !sigma_units_;
+    calibrated_ = calib_.have_target() && !sigma_units_;
     if (calibrated_) {
       nu_ = drift_;
       h_ = threshold_;
@@ -55,7 +50,7 @@ class TwoSidedCusum final : public ChangeDetector {
   }
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
-    const double e = in[0] - mu0_;
+    const double e = in[0] - calib_.mu0();
     g_pos_ = std::max(0.0, g_pos_ + e - nu_);
     g_neg_ = std::max(0.0, g_neg_ - e - nu_);
     out[1] = g_pos_;
@@ -66,41 +61,30 @@ class TwoSidedCusum final : public ChangeDetector {
   }
 
   bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
+  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
   void DoFinishCalibration() override {
-    if (stats_.count() < 2) {
-      throw Error("[" + section() + "] (plugin two_sided_cusum): calibration saw " +
-                  std::to_string(stats_.count()) + " fault-free samples; it needs at least 2.");
-    }
-    sigma_ = stats_.stddev();
-    if (!have_target_) mu0_ = stats_.mean();
+    calib_.RequireSamples(detail::Who(section(), "two_sided_cusum"));
+    sigma_ = calib_.stats().stddev();
+    calib_.ResolveMu0();
     const double unit = sigma_units_ ? sigma_ : 1.0;
     nu_ = drift_ * unit;
     h_ = threshold_ * unit;
     calibrated_ = true;
   }
   nlohmann::json DoCalibration() const override {
-    if (stats_.count() == 0) return {};
-    return {{"samples", stats_.count()},
-            {"mean", stats_.mean()},
-            {"sigma", sigma_},
-            {"mu0", mu0_},
-            {"drift", nu_},
-            {"threshold", h_}};
+    return calib_.Json({{"sigma", sigma_}, {"drift", nu_}, {"threshold", h_}});
   }
 
   double drift_;
   double threshold_;
   bool sigma_units_;
   bool restart_;
-  bool have_target_ = false;
+  detail::MeanCalibration calib_;
   bool calibrated_ = false;
-  double mu0_ = 0.0;
   double nu_ = 0.0;
   double h_ = 0.0;
   double g_pos_ = 0.0;
   double g_neg_ = 0.0;
-  RunningStats stats_;
   double sigma_ = 0.0;
 };
 

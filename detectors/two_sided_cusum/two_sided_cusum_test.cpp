@@ -7,33 +7,27 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <limits>
+#include <cstddef>
 #include <random>
-#include <span>
 #include <string>
 #include <vector>
 
-#include "fdi/config.hpp"
-#include "fdi/error.hpp"
-#include "fdi/loader.hpp"
-#include "fdi/stage.hpp"
-#include "fdi_test_support.hpp"
+#include "detector_test_support.hpp"
 
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ErrorOf;
+using ::fdi::testing::Calibrate;
+using ::fdi::testing::DetectorUnderTest;
+using ::fdi::testing::FirstAlarmAfterStep;
 using ::fdi::testing::Gaussian;
-using ::fdi::testing::MakeStage;
+using ::fdi::testing::MeanStd;
 using ::testing::HasSubstr;
 
-std::string Ini(const std::string& keys) {
-  return "[detector.c]\nplugin = two_sided_cusum\ninput = r\n" + keys;
-}
+const DetectorUnderTest kCusum{"two_sided_cusum", "detector.c"};
 
 Instance<ChangeDetector> MakeCusum(const std::string& keys) {
-  return MakeStage<ChangeDetector>(Ini(keys), "detector.c");
+  return kCusum.Make(keys);
 }
 
 struct Out {
@@ -44,14 +38,8 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  std::vector<double> out(d.outputs().size(), std::numeric_limits<double>::quiet_NaN());
-  const bool active = d.Update(std::span<const double>(&x, 1), out);
-  return {active, out[0], out[1], out[2]};
-}
-
-void Calibrate(ChangeDetector& d, const std::vector<double>& x) {
-  for (const double v : x) d.ObserveCalibration(std::span<const double>(&v, 1));
-  d.FinishCalibration();
+  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  return {s.active, s.out[0], s.out[1], s.out[2]};
 }
 
 // Page's two-sided CUSUM as in Basseville and Nikiforov (1993), sect. 2.2.
@@ -121,18 +109,6 @@ TEST(TwoSidedCusum, RecursionWithRestartMatchesReference) {
   EXPECT_GT(alarms, 0);
 }
 
-// Index (from the step) of the first active sample for a noise-free step of size `step` at
-// sample 100, or -1.
-int FirstAlarmAfterStep(ChangeDetector& d, double mu0, double step) {
-  for (int k = 0; k < 100; ++k) {
-    if (Update(d, mu0).active) return -1;
-  }
-  for (int j = 1; j <= 1000; ++j) {
-    if (Update(d, mu0 + step).active) return j;
-  }
-  return -1;
-}
-
 TEST(TwoSidedCusum, UpwardStepIsDetectedAfterTheComputedDelay) {
   // Each step sample adds d - nu = 1.3 - 0.5 = 0.8 to g+; g+ = 0.8 j exceeds h = 5 first at
   // j = floor(5 / 0.8) + 1 = 7.
@@ -164,21 +140,14 @@ TEST(TwoSidedCusum, StepSmallerThanTheDriftIsNeverDetected) {
 TEST(TwoSidedCusum, WithoutRestartStaysActiveOnASustainedStep) {
   const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
-  for (int j = 8; j <= 100; ++j) ASSERT_TRUE(Update(*d, 1.3).active) << j;
+  ::fdi::testing::ExpectActiveOnSamples(*d, 1.3, 8, 100);
 }
 
 TEST(TwoSidedCusum, RestartGivesOneActiveSamplePerDetection) {
   // After each alarm both sums restart at 0, so a sustained step of 1.3 (0.8 per sample over
   // nu = 0.5) alarms every 7 samples, one sample each time.
   const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\nrestart = true\n");
-  std::vector<int> alarms;
-  for (int j = 1; j <= 700; ++j) {
-    if (Update(*d, 1.3).active) alarms.push_back(j);
-  }
-  ASSERT_EQ(alarms.size(), 100u);
-  for (std::size_t i = 0; i < alarms.size(); ++i) {
-    EXPECT_EQ(alarms[i], 7 * static_cast<int>(i + 1));
-  }
+  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.3, 7);
 }
 
 TEST(TwoSidedCusum, ResetClearsTheSums) {
@@ -197,18 +166,10 @@ TEST(TwoSidedCusum, CalibrationSetsMu0AndSigmaUnits) {
   Calibrate(*d, x);
   EXPECT_FALSE(d->needs_calibration());
 
-  double sum = 0.0;
-  for (const double v : x) sum += v;
-  const double mean = sum / static_cast<double>(x.size());
-  double squares = 0.0;
-  for (const double v : x) squares += (v - mean) * (v - mean);
-  const double sigma = std::sqrt(squares / static_cast<double>(x.size() - 1));
-
   const nlohmann::json c = d->calibration();
-  EXPECT_EQ(c.at("samples").get<int>(), 5000);
-  EXPECT_NEAR(c.at("mean").get<double>(), mean, 1e-12);
-  EXPECT_NEAR(c.at("mu0").get<double>(), mean, 1e-12);
-  EXPECT_NEAR(c.at("sigma").get<double>(), sigma, 1e-12);
+  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
+  const double mean = expected.mean;
+  const double sigma = expected.std;
   EXPECT_NEAR(c.at("drift").get<double>(), sigma, 1e-12);
   EXPECT_NEAR(c.at("threshold").get<double>(), 10.0 * sigma, 1e-11);
 
@@ -241,18 +202,11 @@ TEST(TwoSidedCusum, TargetWithSigmaScaleCalibratesSigmaOnly) {
 }
 
 TEST(TwoSidedCusum, FixedTargetInAbsoluteUnitsNeedsNoCalibration) {
-  const auto d = MakeCusum("target = 1\n");
-  EXPECT_FALSE(d->needs_calibration());
-  EXPECT_TRUE(d->calibration().empty());
+  ::fdi::testing::ExpectNoCalibration(kCusum, "target = 1\n");
 }
 
 TEST(TwoSidedCusum, FewerThanTwoCalibrationSamplesIsAnError) {
-  for (const std::size_t n : {0u, 1u}) {
-    const auto d = MakeCusum("");
-    const std::string message = ErrorOf([&] { Calibrate(*d, std::vector<double>(n, 1.0)); });
-    EXPECT_THAT(message, HasSubstr("[detector.c] (plugin two_sided_cusum): calibration saw " +
-                                   std::to_string(n) + " fault-free samples; it needs at least 2"));
-  }
+  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kCusum);
 }
 
 TEST(TwoSidedCusum, ResetKeepsTheCalibration) {
@@ -267,10 +221,7 @@ TEST(TwoSidedCusum, ResetKeepsTheCalibration) {
 
 // The message Resolve gives for the section built from `keys`, or "".
 std::string ResolveError(const std::string& keys) {
-  const PluginLoader loader = PluginLoader::BuiltIn();
-  const auto plugin = loader.Open("two_sided_cusum");
-  const Config config = Config::FromText(Ini(keys), "test.ini", "/tmp");
-  return ErrorOf([&] { Resolve(config, "detector.c", plugin->schema(), plugin->name()); });
+  return kCusum.ResolveError(keys);
 }
 
 TEST(TwoSidedCusum, BadScaleIsRejectedAtResolveWithTheChoices) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,8 @@
 #include "fdi/bench.hpp"
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
-#include "fdi/io.hpp"
 #include "fdi/error.hpp"
+#include "fdi/io.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
 
@@ -270,7 +271,8 @@ bool IsCampaign(const std::string& file) {
 std::pair<int, int> ParseShard(const std::string& text) {
   const auto slash = text.find('/');
   const auto i = fdi::parse::Int(text.substr(0, slash));
-  const auto n = slash == std::string::npos ? std::nullopt : fdi::parse::Int(text.substr(slash + 1));
+  const auto n =
+      slash == std::string::npos ? std::nullopt : fdi::parse::Int(text.substr(slash + 1));
   if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > 100000) {
     throw fdi::ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
   }
@@ -360,7 +362,8 @@ int Bench(const std::vector<std::string>& args) {
                            "report folder (campaign default: runs/<name>), or the shard file "
                            "(default: <name>.shard-i-of-N.json)")(
       "force", "replace an existing report folder or shard file")(
-      "seeds", po::value<std::string>(), "configs only: seeds to run each chain with (default 1-5)")(
+      "seeds", po::value<std::string>(),
+      "configs only: seeds to run each chain with (default 1-5)")(
       "variant", po::value<std::vector<std::string>>(),
       "configs only: NAME:KEY=VALUE[;KEY=VALUE...]: also run each config with these overrides, "
       "as the row CONFIG/NAME (repeatable)")("inputs", po::value<std::vector<std::string>>(),
@@ -369,22 +372,24 @@ int Bench(const std::vector<std::string>& args) {
   positional.add("inputs", -1);
   const Parsed p = Parse(args, options, positional);
   if (p.help) {
-    PrintHelp("fdi bench CAMPAIGN.ini [-j N] [--shard i/N] [-o DIR]\n"
-              "       fdi bench CONFIG... [--seeds 1-10] [--variant NAME:KEY=VALUE;...]... [-o DIR]\n"
-              "       fdi bench merge SHARD.json... [-o DIR]",
-              "Runs every chain of a campaign on every run of its scenarios, in parallel, and "
-              "prints one table per chain and fault type: detection rate, median and 90th "
-              "percentile delay, isolation accuracy, false alarms per hour, blind-time share and "
-              "compute time per sample. A campaign writes the folder: bench.md, bench.csv, "
-              "bench.json (with provenance), curve.csv/.png (detection rate against false alarms "
-              "per hour, per swept chain) and delays.csv/.png. Given chain configs instead, runs "
-              "each on its own scenario with each seed. A progress bar shows on a terminal.",
-              options);
+    PrintHelp(
+        "fdi bench CAMPAIGN.ini [-j N] [--shard i/N] [-o DIR]\n"
+        "       fdi bench CONFIG... [--seeds 1-10] [--variant NAME:KEY=VALUE;...]... [-o DIR]\n"
+        "       fdi bench merge SHARD.json... [-o DIR]",
+        "Runs every chain of a campaign on every run of its scenarios, in parallel, and "
+        "prints one table per chain and fault type: detection rate, median and 90th "
+        "percentile delay, isolation accuracy, false alarms per hour, blind-time share and "
+        "compute time per sample. A campaign writes the folder: bench.md, bench.csv, "
+        "bench.json (with provenance), curve.csv/.png (detection rate against false alarms "
+        "per hour, per swept chain) and delays.csv/.png. Given chain configs instead, runs "
+        "each on its own scenario with each seed. A progress bar shows on a terminal.",
+        options);
     return kOk;
   }
   const auto inputs = Strings(p.vm, "inputs");
   if (inputs.empty()) {
-    throw fdi::ConfigError("usage: fdi bench CAMPAIGN.ini [-j N] or fdi bench CONFIG... [--seeds 1-10]");
+    throw fdi::ConfigError(
+        "usage: fdi bench CAMPAIGN.ini [-j N] or fdi bench CONFIG... [--seeds 1-10]");
   }
   const bool campaign_mode = inputs.size() == 1 && IsCampaign(inputs.front());
   if (campaign_mode && (p.vm.count("seeds") || p.vm.count("variant"))) {
@@ -424,12 +429,14 @@ int Bench(const std::vector<std::string>& args) {
   if (sharded) {
     std::error_code ec;
     if (fs::exists(out, ec) && !force) {
-      throw fdi::ConfigError("'" + out.string() +
-                             "' exists already; pass --force to replace it, or -o to pick another.");
+      throw fdi::ConfigError(
+          "'" + out.string() +
+          "' exists already; pass --force to replace it, or -o to pick another.");
     }
     const ScratchFolder models;  // a shard's models are not kept
     options_run.models_folder = models.path();
-    const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, std::cerr);
+    std::ostringstream training;  // a shard's training log is dropped with its models
+    const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, training);
     fdi::WriteFileAtomically(out, results.ToJson().dump(1) + "\n");
     std::cout << "wrote shard " << options_run.shard_index + 1 << "/" << options_run.shard_count
               << " (" << results.jobs.size() << " of " << campaign.jobs() << " runs) to "
@@ -439,13 +446,19 @@ int Bench(const std::vector<std::string>& args) {
   if (out.empty()) {
     const ScratchFolder models;
     options_run.models_folder = models.path();
-    Report(fdi::RunCampaign(campaign, loader, options_run, std::cerr), nullptr);
+    std::ostringstream training;
+    Report(fdi::RunCampaign(campaign, loader, options_run, training), nullptr);
     return kOk;
   }
   // The report folder is written whole at the end; the trained models go into its models/.
   fdi::RunFolder run(out, force);
-  options_run.models_folder = run.File("models");
-  Report(fdi::RunCampaign(campaign, loader, options_run, std::cerr), &run);
+  options_run.models_folder = fs::absolute(run.File("models"));
+  options_run.models_label = fs::absolute(run.target() / "models");
+  // Training figures go to train.log in the folder: stderr stays silent but for the progress bar.
+  std::ostringstream training;
+  const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, training);
+  if (!training.str().empty()) fdi::WriteFileAtomically(run.File("train.log"), training.str());
+  Report(results, &run);
   return kOk;
 }
 

@@ -53,8 +53,7 @@ void DeclareScenariosParams(ParamSchema& s) {
 }
 void DeclareChainParams(ParamSchema& s) {
   s.Required("config", ParamType::kPath, "", "The chain's config file");
-  s.Optional("set", ParamType::kString, "",
-             "An override SECTION.KEY=VALUE applied to this chain")
+  s.Optional("set", ParamType::kString, "", "An override SECTION.KEY=VALUE applied to this chain")
       .Repeatable();
   s.Optional("sweep", ParamType::kString, "",
              "SECTION.KEY to sweep (a threshold scale): one point of the curve per value");
@@ -214,7 +213,16 @@ Campaign Campaign::FromFile(const fs::path& file, const std::vector<std::string>
     }
   }
   if (campaign.chains.empty()) {
-    throw ConfigError(file.string() + ": the campaign has no [chain.NAME] section (config = FILE).");
+    throw ConfigError(file.string() +
+                      ": the campaign has no [chain.NAME] section (config = FILE).");
+  }
+  for (std::size_t i = 0; i < campaign.chains.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (campaign.chains[i].name == campaign.chains[j].name) {
+        throw ConfigError(file.string() + ": two chains are named " + campaign.chains[i].name +
+                          " (a value listed twice in 'values'?).");
+      }
+    }
   }
   return campaign;
 }
@@ -261,7 +269,8 @@ Campaign Campaign::FromConfigs(const std::vector<std::string>& files,
 std::string Campaign::Digest() const {
   std::string text = "train " + std::to_string(train) + "\n";
   for (const auto& c : chains) text += "chain " + c.name + "\n" + ConfigText(c.config, nullptr);
-  for (const auto& r : runs) text += "run " + r.scenario.string() + " " + std::to_string(r.seed) + "\n";
+  for (const auto& r : runs)
+    text += "run " + r.scenario.string() + " " + std::to_string(r.seed) + "\n";
   return Fnv1a(text);
 }
 
@@ -285,7 +294,8 @@ nlohmann::json BenchResults::ToJson() const {
   }
   out["chains"] = std::move(chain_array);
   nlohmann::json run_array = nlohmann::json::array();
-  for (const auto& r : runs) run_array.push_back({{"scenario", r.scenario.string()}, {"seed", r.seed}});
+  for (const auto& r : runs)
+    run_array.push_back({{"scenario", r.scenario.string()}, {"seed", r.seed}});
   out["runs"] = std::move(run_array);
   nlohmann::json job_array = nlohmann::json::array();
   const auto r = static_cast<std::int64_t>(runs.size());
@@ -319,8 +329,8 @@ BenchResults BenchResults::FromJson(const nlohmann::json& json, const std::strin
                           c.at("config").get<std::string>()});
     }
     for (const auto& r : json.at("runs")) {
-      b.runs.push_back({fs::path(r.at("scenario").get<std::string>()),
-                        r.at("seed").get<std::uint64_t>()});
+      b.runs.push_back(
+          {fs::path(r.at("scenario").get<std::string>()), r.at("seed").get<std::uint64_t>()});
     }
     const auto total = static_cast<std::int64_t>(b.chains.size() * b.runs.size());
     for (const auto& j : json.at("jobs")) {
@@ -359,8 +369,8 @@ void DrawProgress(std::int64_t done, std::int64_t total, double seconds) {
   const int filled = total > 0 ? static_cast<int>(kWidth * done / total) : kWidth;
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.resize(kWidth, ' ');
-  std::fprintf(stderr, "\r[%s] %lld/%lld runs, %.0f s", bar.c_str(),
-               static_cast<long long>(done), static_cast<long long>(total), seconds);
+  std::fprintf(stderr, "\r[%s] %lld/%lld runs, %.0f s", bar.c_str(), static_cast<long long>(done),
+               static_cast<long long>(total), seconds);
   std::fflush(stderr);
 }
 
@@ -409,10 +419,14 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
       const auto chain = Chain::Build(configs[c], loader);
       log << "training " << campaign.chains[c].name << " (training " << index + 1 << ")\n";
       for (const auto& report : chain->Train(log)) {
+        const fs::path shown =
+            options.models_label.empty()
+                ? report.file
+                : options.models_label / report.file.lexically_relative(options.models_folder);
         trained.push_back({{"training", index + 1},
                            {"first_chain", campaign.chains[c].name},
                            {"model", report.section},
-                           {"file", report.file.string()},
+                           {"file", shown.string()},
                            {"training_rows", report.training_rows},
                            {"validation_rows", report.validation_rows}});
       }
@@ -427,9 +441,22 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
   // What each chain is, from one build (on the first scenario).
   for (std::size_t c = 0; c < configs.size(); ++c) {
     const BenchChain& bc = campaign.chains[c];
-    const auto chain = Chain::Build(with_scenario(c, 0), loader);
-    BenchChainInfo info{bc.name, bc.family, bc.sweep_key, bc.sweep_value, {}, chain->plugins(),
-                        ToIni(chain->resolved())};
+    std::unique_ptr<Chain> chain;
+    try {
+      chain = Chain::Build(with_scenario(c, 0), loader);
+    } catch (const ConfigError& e) {
+      throw ConfigError("chain " + bc.name + ": " + e.what());
+    }
+    std::string config = ToIni(chain->resolved());
+    if (!options.models_label.empty() && !options.models_folder.empty()) {
+      const std::string from = options.models_folder.string(), to = options.models_label.string();
+      for (auto at = config.find(from); at != std::string::npos; at = config.find(from, at)) {
+        config.replace(at, from.size(), to);
+        at += to.size();
+      }
+    }
+    BenchChainInfo info{bc.name, bc.family,        bc.sweep_key,     bc.sweep_value,
+                        {},      chain->plugins(), std::move(config)};
     for (const auto& t : chain->tests()) {
       for (const auto& f : t.faults) {
         if (std::find(info.faults.begin(), info.faults.end(), f) == info.faults.end()) {
@@ -454,8 +481,9 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
   }
   out.results.resize(out.jobs.size());
   const auto total = static_cast<std::int64_t>(out.jobs.size());
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  int threads = options.threads > 0
+                    ? options.threads
+                    : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   threads = static_cast<int>(std::max<std::int64_t>(1, std::min<std::int64_t>(threads, total)));
 
   const std::size_t instances = configs.size() * scenarios.size();
@@ -503,8 +531,9 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
   if (options.progress) {
     progress = std::thread([&] {
       while (done.load() < total && !stop.load()) {
-        DrawProgress(done.load(), total,
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        DrawProgress(
+            done.load(), total,
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
       }
     });
@@ -537,7 +566,8 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
   return out;
 }
 
-BenchResults MergeShards(std::vector<BenchResults> shards, const std::vector<std::string>& origins) {
+BenchResults MergeShards(std::vector<BenchResults> shards,
+                         const std::vector<std::string>& origins) {
   FDI_DEMAND(!shards.empty() && shards.size() == origins.size(), "one origin per shard");
   BenchResults merged = shards.front();
   merged.shard_index = 0;
@@ -557,7 +587,8 @@ BenchResults MergeShards(std::vector<BenchResults> shards, const std::vector<std
                       std::to_string(s.shard_count) + " does not match " + origins.front() +
                       " (of " + std::to_string(shards.front().shard_count) + ").");
     }
-    for (std::size_t k = 0; k < s.jobs.size(); ++k) all.emplace_back(s.jobs[k], std::move(s.results[k]));
+    for (std::size_t k = 0; k < s.jobs.size(); ++k)
+      all.emplace_back(s.jobs[k], std::move(s.results[k]));
     provenance.push_back(s.provenance);
   }
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -601,7 +632,8 @@ std::vector<BenchFigures> ComputeFigures(const BenchResults& results) {
   std::vector<std::string> faults;
   for (const auto& r : results.results) {
     for (const auto& e : r.metrics.episodes) {
-      if (std::find(faults.begin(), faults.end(), e.fault) == faults.end()) faults.push_back(e.fault);
+      if (std::find(faults.begin(), faults.end(), e.fault) == faults.end())
+        faults.push_back(e.fault);
     }
   }
   std::vector<BenchFigures> figures;
@@ -666,9 +698,9 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures
       << "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
          "|\n";
   for (const auto& f : figures) {
-    out << "| " << f.chain << " | " << (f.fault.empty() ? "-" : f.fault) << " | " << f.runs
-        << " | " << f.episodes << " | " << f.detected << " | " << Number(f.detection_rate)
-        << " | " << Number(f.median_delay_s, 6) << " | " << Number(f.p90_delay_s, 6) << " | "
+    out << "| " << f.chain << " | " << (f.fault.empty() ? "-" : f.fault) << " | " << f.runs << " | "
+        << f.episodes << " | " << f.detected << " | " << Number(f.detection_rate) << " | "
+        << Number(f.median_delay_s, 6) << " | " << Number(f.p90_delay_s, 6) << " | "
         << Number(f.isolation_accuracy) << " | " << f.false_alarms << " | "
         << Number(f.false_alarms_per_hour) << " | " << Number(f.blind_share) << " | "
         << Number(f.us_per_sample) << " |\n";
@@ -793,11 +825,13 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
       "# fdi bench: detection rate of " + results.target +
       " against false alarms per hour, per chain (written by fdi bench; `gnuplot curve.gp`).\n"
       "set terminal pngcairo size 1000,650 font \",11\" noenhanced\nset output \"curve.png\"\n"
-      "set title " + GnuplotString("Campaign " + results.campaign + ": " + results.target) +
+      "set title " +
+      GnuplotString("Campaign " + results.campaign + ": " + results.target) +
       "\nset xlabel \"false alarms per hour of fault-free time (log; none drawn at " +
       Full(kNoFalseAlarm) +
       ")\"\nset logscale x\nset ylabel \"detection rate\"\nset yrange [-0.02:1.05]\n"
-      "set key outside right\nset grid\n" + kLineColours;
+      "set key outside right\nset grid\n" +
+      kLineColours;
   std::string plots;
   for (std::size_t k = 0; k < families.size(); ++k) {
     std::string block = "$f" + std::to_string(k) + " << EOD\n";
@@ -853,10 +887,11 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
       "# fdi bench: distribution of the detection delay of " + results.target +
       " per chain (written by fdi bench; `gnuplot delays.gp`).\n"
       "set terminal pngcairo size 1000,650 font \",11\" noenhanced\nset output \"delays.png\"\n"
-      "set title " + GnuplotString("Campaign " + results.campaign + ": delay of " + results.target) +
+      "set title " +
+      GnuplotString("Campaign " + results.campaign + ": delay of " + results.target) +
       "\nset xlabel \"detection delay [s]\"\nset ylabel \"share of episodes detected by then\"\n"
-      "set yrange [0:1.02]\nset key outside right\nset grid\n" + kLineColours +
-      "set label 1 " +
+      "set yrange [0:1.02]\nset key outside right\nset grid\n" +
+      kLineColours + "set label 1 " +
       GnuplotString("swept chains at the false-alarm rate nearest " +
                     Number(any_of.at(results.chains.front().name)->false_alarms_per_hour) +
                     " / h (" + results.chains.front().name + ")") +
@@ -884,15 +919,15 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
     }
     if (d.empty()) continue;
     delays_gp += block + "EOD\n";
-    plots += std::string(plots.empty() ? "plot " : ", \\\n     ") + "$d" + std::to_string(c) +
-             " using 1:2 with steps ls " + std::to_string(drawn++ % kStyles + 1) +
-             " lw 2 title " +
-             GnuplotString(results.chains[c].name + " (" +
-                           Number(any_of.at(results.chains[c].name)->false_alarms_per_hour) +
-                           " / h)");
+    plots +=
+        std::string(plots.empty() ? "plot " : ", \\\n     ") + "$d" + std::to_string(c) +
+        " using 1:2 with steps ls " + std::to_string(drawn++ % kStyles + 1) + " lw 2 title " +
+        GnuplotString(results.chains[c].name + " (" +
+                      Number(any_of.at(results.chains[c].name)->false_alarms_per_hour) + " / h)");
   }
-  delays_gp += plots.empty() ? "set label 2 \"no detection\" at graph 0.4, graph 0.5\nplot NaN notitle\n"
-                             : plots + "\n";
+  delays_gp += plots.empty()
+                   ? "set label 2 \"no detection\" at graph 0.4, graph 0.5\nplot NaN notitle\n"
+                   : plots + "\n";
   WriteFileAtomically(folder / "delays.csv", delays);
   WriteFileAtomically(folder / "delays.gp", delays_gp);
 
@@ -900,8 +935,9 @@ std::string WriteBenchReport(const BenchResults& results, const fs::path& folder
     return "gnuplot is not installed: curve.png and delays.png were not drawn (the scripts "
            "curve.gp and delays.gp are in the folder).";
   }
-  const std::string command = "cd " + ShellQuote(folder.string()) +
-                              " && gnuplot curve.gp 2>gnuplot.log && gnuplot delays.gp 2>>gnuplot.log";
+  const std::string command =
+      "cd " + ShellQuote(folder.string()) +
+      " && gnuplot curve.gp 2>gnuplot.log && gnuplot delays.gp 2>>gnuplot.log";
   if (std::system(command.c_str()) != 0) {
     return "gnuplot failed on curve.gp or delays.gp (see gnuplot.log).";
   }

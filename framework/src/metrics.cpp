@@ -48,7 +48,8 @@ MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json) {
     e.end_s = item.at("end_s").get<double>();
     e.detected = item.at("detected").get<bool>();
     e.delay_s = e.detected ? item.at("delay_s").get<double>() : 0.0;
-    e.isolated_as = item.at("isolated_as").is_null() ? "" : item.at("isolated_as").get<std::string>();
+    e.isolated_as =
+        item.at("isolated_as").is_null() ? "" : item.at("isolated_as").get<std::string>();
     m.episodes.push_back(std::move(e));
   }
   m.ground_truth = json.at("ground_truth").get<bool>();

@@ -33,32 +33,35 @@ namespace detail {
 #define FDI_TANH_CLONES
 #endif
 
+namespace {
+using Double8 = double __attribute__((vector_size(64)));
+using Bits8 = std::uint64_t __attribute__((vector_size(64)));
+using Double4 = double __attribute__((vector_size(32)));
+using Bits4 = std::uint64_t __attribute__((vector_size(32)));
+using Double2 = double __attribute__((vector_size(16)));
+using Bits2 = std::uint64_t __attribute__((vector_size(16)));
+
+// tanh in place on the lanes of one vector D from a; inlined into each clone, so built for its
+// target.
+template <class D, class B>
+[[gnu::always_inline]] inline void TanhLanes(double* a) {
+  static_assert(sizeof(D) == sizeof(B) && sizeof(D) > sizeof(double));
+  D x;
+  std::memcpy(&x, a, sizeof x);
+  const D y = TanhOf<D, B>(x);
+  std::memcpy(a, &y, sizeof y);
+}
+}  // namespace
+
 FDI_TANH_CLONES void TanhAll(double* a, std::ptrdiff_t n) {
-  using Double8 = double __attribute__((vector_size(64)));
-  using Bits8 = std::uint64_t __attribute__((vector_size(64)));
-  using Double4 = double __attribute__((vector_size(32)));
-  using Bits4 = std::uint64_t __attribute__((vector_size(32)));
-  using Double2 = double __attribute__((vector_size(16)));
-  using Bits2 = std::uint64_t __attribute__((vector_size(16)));
   std::ptrdiff_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    Double8 x;
-    std::memcpy(&x, a + i, sizeof x);
-    const Double8 y = TanhOf<Double8, Bits8>(x);
-    std::memcpy(a + i, &y, sizeof y);
-  }
+  for (; i + 8 <= n; i += 8) TanhLanes<Double8, Bits8>(a + i);
   if (i + 4 <= n) {
-    Double4 x;
-    std::memcpy(&x, a + i, sizeof x);
-    const Double4 y = TanhOf<Double4, Bits4>(x);
-    std::memcpy(a + i, &y, sizeof y);
+    TanhLanes<Double4, Bits4>(a + i);
     i += 4;
   }
   if (i + 2 <= n) {
-    Double2 x;
-    std::memcpy(&x, a + i, sizeof x);
-    const Double2 y = TanhOf<Double2, Bits2>(x);
-    std::memcpy(a + i, &y, sizeof y);
+    TanhLanes<Double2, Bits2>(a + i);
     i += 2;
   }
   for (; i < n; ++i) a[i] = Tanh(a[i]);

@@ -141,8 +141,9 @@ TEST(NetworkView, ActivationsAndNames) {
 // relative (absolute below 1e-300, where both are x) over a dense sweep of every range the
 // branch-free form treats alike, from subnormals to beyond the clamp at |x| = 20.
 TEST(NetworkView, TanhIsWithin5e16OfLongDouble) {
-  std::vector<double> xs = {0.0, 1e-310, 1e-300, 1e-20, 1e-9, 0.34657359027997264,
-                            0.34657359027997270, 19.9, 20.0, 20.1, 25.0, 1e6, 1e300};
+  std::vector<double> xs = {
+      0.0,  1e-310, 1e-300, 1e-20, 1e-9, 0.34657359027997264, 0.34657359027997270, 19.9,
+      20.0, 20.1,   25.0,   1e6,   1e300};
   for (int k = 0; k <= 400000; ++k) xs.push_back(-25.0 + 50.0 * k / 400000.0);
   for (int e = -40; e <= 5; ++e) {
     for (int m = 1; m < 100; ++m) xs.push_back(std::ldexp(1.0 + m / 100.0, e));

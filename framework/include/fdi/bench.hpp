@@ -70,6 +70,9 @@ struct BenchOptions {
   int shard_count = 1;
   bool progress = false;                // a progress bar on stderr
   std::filesystem::path models_folder;  // where training writes its models (with train)
+  // What the provenance calls models_folder (the report's models/ once the report is renamed
+  // into place); empty: models_folder itself.
+  std::filesystem::path models_label;
 };
 
 /// What a chain is, as the report needs it (from its first build).
