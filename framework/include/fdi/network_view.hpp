@@ -1,6 +1,5 @@
 #pragma once
 
-#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -24,20 +23,22 @@ namespace detail {
 // |r| <= ln2 / 2, expm1(y) = 2^n expm1(r) + (2^n - 1), expm1(r) by its Taylor series to r^13
 // (error below r^14 / 14! < 5e-18), evaluated by Estrin's scheme for a short dependency chain.
 // Within 5e-16 of the correctly rounded value. Written once for any T, double or a vector of
-// doubles, so the scalar and the vector forms give the same bits.
+// doubles, so the scalar and the vector forms give the same bits. It calls no function (the
+// casts are the builtin, not std::bit_cast): in TanhAll's clones a call taking or returning a
+// vector would cross two ABIs, as an unoptimised build showed.
 template <class T, class I>
 [[gnu::always_inline]] inline T TanhOf(T x) {
   constexpr double kLn2Hi = 0.693147180369123816490, kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
   constexpr std::uint64_t kSign = 0x8000000000000000ULL;
-  const I bits = std::bit_cast<I>(x);
+  const I bits = __builtin_bit_cast(I, x);
   const I sign = bits & kSign;
-  const T a = std::bit_cast<T>(bits & ~kSign);
+  const T a = __builtin_bit_cast(T, bits & ~kSign);
   T y = -2.0 * a;
   y = y < -40.0 ? -40.0 : y;
   const T t = y * 1.4426950408889634 + kMagic;
   const T n = t - kMagic;
-  const I ni = std::bit_cast<I>(t) - std::bit_cast<std::uint64_t>(kMagic);
+  const I ni = __builtin_bit_cast(I, t) - __builtin_bit_cast(std::uint64_t, kMagic);
   const T r = (y - n * kLn2Hi) - n * kLn2Lo;
   const T r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
   const T q = ((1.0 / 2 + (1.0 / 6) * r) + r2 * (1.0 / 24 + (1.0 / 120) * r)) +
@@ -45,9 +46,9 @@ template <class T, class I>
               r8 * ((1.0 / 3628800 + (1.0 / 39916800) * r) +
                     r2 * (1.0 / 479001600 + (1.0 / 6227020800.0) * r));
   const T p = r + r2 * q;
-  const T s = std::bit_cast<T>((ni + 1023) << 52);
+  const T s = __builtin_bit_cast(T, (ni + 1023) << 52);
   const T em1 = s * p + (s - 1.0);
-  return std::bit_cast<T>(std::bit_cast<I>(-em1 / (2.0 + em1)) | sign);
+  return __builtin_bit_cast(T, __builtin_bit_cast(I, -em1 / (2.0 + em1)) | sign);
 }
 }  // namespace detail
 
