@@ -361,6 +361,9 @@ TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
               HasSubstr("needs both 'sweep = SECTION.KEY' and 'values"));
   EXPECT_THAT(CampaignError("[generator]\nscenario = test.ini\nruns = 0\n" + chain),
               HasSubstr("c.ini:3"));
+  EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfig = nowhere.ini\n"),
+              HasSubstr("c.ini:4: [chain.a] config = "));
+  EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfig = nowhere.ini\n"), HasSubstr("nowhere.ini"));
   EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfg = fixed.ini\n"),
               HasSubstr("did you mean 'config'?"));
   EXPECT_THAT(CampaignError("[scenarios]\nfile = test.ini\nseeds = 3-1\n" + chain),

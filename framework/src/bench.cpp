@@ -188,7 +188,13 @@ Campaign Campaign::FromFile(const fs::path& file, const std::vector<std::string>
   for (const auto& section : config.SectionsWithPrefix("chain")) {
     const Params c = Resolve(config, section, Schema<DeclareChainParams>(), "", {});
     const std::string family = section.substr(6);
-    Config base = Config::FromFile(c.GetPath("config"));
+    Config base;
+    try {
+      base = Config::FromFile(c.GetPath("config"));
+    } catch (const ConfigError& e) {
+      throw ConfigError(config.Origin(section) + ": [" + section + "] config = '" +
+                        c.GetPath("config").string() + "': " + e.what());
+    }
     for (const auto& assignment : sets) base.Override(assignment);
     if (c.Has("set")) {
       for (const auto& assignment : c.GetAll("set")) base.Override(assignment);
