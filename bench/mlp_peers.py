@@ -4,7 +4,7 @@ scikit-learn and PyTorch, on the same data, on the same machine, in one run.
 
 Data. Two fault-free recordings of the ship plant are simulated with our CLI (`fdi simulate` of
 examples/ship/paper_train_combinator.ini, --seed 1, and paper_train_separate.ini, --seed 2;
-6000 samples each). The rows are built as Chain::Impl::Assemble builds them: per recording,
+6000 samples each). The rows are built as chain::TrainingData::Assemble builds them: per recording,
 rows k = 25..n-1 with x = [theta_m[k], Y_m[k], U_m[k-25]] and y = U_m[k]; the last
 floor(0.2 * (n - 25)) rows of each recording are validation (9560 training and 2390 validation
 rows). Inputs and target are standardised with the training rows' mean and std (ddof = 1). Our
@@ -172,7 +172,8 @@ def read_csv(path):
 
 
 def assemble(paths):
-    """Training and validation rows of the recordings, as Chain::Impl::Assemble builds them."""
+    """Training and validation rows of the recordings, as chain::TrainingData::Assemble
+    builds them."""
     parts = {"x": [], "y": [], "xv": [], "yv": []}
     for path in paths:
         c = read_csv(path)

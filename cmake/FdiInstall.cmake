@@ -2,7 +2,7 @@
 # out-of-tree plugin builds with find_package(fdi) and fdi_add_plugin.
 include(CMakePackageConfigHelpers)
 
-install(TARGETS fdi fdi_abi EXPORT fdiTargets
+install(TARGETS fdi_core fdi fdi_abi EXPORT fdiTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS fdi_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

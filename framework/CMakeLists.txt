@@ -1,31 +1,3 @@
-# The host library: roles, parameters, config, loader, chain, data and metrics.
-add_library(fdi SHARED
-  src/bench.cpp
-  src/chain.cpp
-  src/channel.cpp
-  src/config.cpp
-  src/csv.cpp
-  src/error.cpp
-  src/io.cpp
-  src/loader.cpp
-  src/metrics.cpp
-  src/network_view.cpp
-  src/params.cpp
-  src/run.cpp
-  src/stage.cpp
-)
-add_library(fdi::fdi ALIAS fdi)
-# detail::TanhAll has an AVX-512 clone, and AVX-512 has FMA: without this, GCC would fuse some of
-# its multiply-adds and the clone would no longer give the bits of the scalar Tanh.
-set_source_files_properties(src/network_view.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-set_target_properties(fdi PROPERTIES OUTPUT_NAME fdi VERSION ${PROJECT_VERSION}
-                      SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME fdi)
-target_include_directories(fdi PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_definitions(fdi PRIVATE FDI_BUILDING_LIBRARY
-  FDI_BUILD_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}"
-  FDI_VERSION="${PROJECT_VERSION}")
 # fdi_abi carries what host and every plugin must share (Eigen alignment, std::filesystem in
 # Boost.DLL); it is part of the exported package, so out-of-tree plugins get it too.
 add_library(fdi_abi INTERFACE)
@@ -35,8 +7,57 @@ target_compile_definitions(fdi_abi INTERFACE BOOST_DLL_USE_STD_FS)
 target_compile_features(fdi_abi INTERFACE cxx_std_20)
 target_link_libraries(fdi_abi INTERFACE Eigen3::Eigen Boost::headers nlohmann_json::nlohmann_json
                       ${CMAKE_DL_LIBS})
+
+# What a plugin links (libfdi-core): the roles, parameters, channels, the network view, CSV and
+# whole-file helpers, and the plugin ABI (fingerprint, the registry of compiled-in plugins).
+add_library(fdi_core SHARED
+  src/channel.cpp
+  src/csv.cpp
+  src/error.cpp
+  src/io.cpp
+  src/network_view.cpp
+  src/params.cpp
+  src/plugin_abi.cpp
+  src/stage.cpp
+)
+add_library(fdi::core ALIAS fdi_core)
+# detail::TanhAll has an AVX-512 clone, and AVX-512 has FMA: without this, GCC would fuse some of
+# its multiply-adds and the clone would no longer give the bits of the scalar Tanh.
+set_source_files_properties(src/network_view.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_target_properties(fdi_core PROPERTIES OUTPUT_NAME fdi-core VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME core)
+target_include_directories(fdi_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(fdi_core PUBLIC fdi_abi PRIVATE fdi_dev_flags)
+
+# What the host adds (libfdi): config, loader, chain and decision, runs and run folders, metrics,
+# bench campaigns and their reports.
+add_library(fdi SHARED
+  src/bench.cpp
+  src/chain/chain.cpp
+  src/chain/residual_tests.cpp
+  src/chain/sections.cpp
+  src/chain/stages.cpp
+  src/chain/training.cpp
+  src/chain/wiring.cpp
+  src/config.cpp
+  src/decision.cpp
+  src/events.cpp
+  src/loader.cpp
+  src/metrics.cpp
+  src/run.cpp
+  src/run_folder.cpp
+)
+add_library(fdi::fdi ALIAS fdi)
+set_target_properties(fdi PROPERTIES OUTPUT_NAME fdi VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME fdi)
+target_compile_definitions(fdi PRIVATE
+  FDI_BUILD_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}"
+  FDI_VERSION="${PROJECT_VERSION}")
 find_package(Threads REQUIRED)
-target_link_libraries(fdi PUBLIC fdi_abi PRIVATE Boost::program_options Threads::Threads fdi_dev_flags)
+target_link_libraries(fdi PUBLIC fdi_core PRIVATE Boost::program_options Threads::Threads
+                      fdi_dev_flags)
 
 # The command line tool.
 add_executable(fdi_cli
@@ -51,6 +72,7 @@ if(FDI_BUILD_TESTS)
   add_executable(fdi_framework_test
     test/config_test.cpp
     test/csv_test.cpp
+    test/decision_test.cpp
     test/io_test.cpp
     test/metrics_test.cpp
     test/network_view_test.cpp

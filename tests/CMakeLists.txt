@@ -5,7 +5,7 @@
 set(FDI_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
 function(fdi_add_test_plugin name file registered)
   add_library(fdi_test_plugin_${name} MODULE plugins/${file})
-  target_link_libraries(fdi_test_plugin_${name} PRIVATE fdi::fdi fdi_dev_flags)
+  target_link_libraries(fdi_test_plugin_${name} PRIVATE fdi::core fdi_dev_flags)
   target_compile_definitions(fdi_test_plugin_${name} PRIVATE FDI_PLUGIN_NAME="${registered}"
                              ${ARGN})
   set_target_properties(fdi_test_plugin_${name} PROPERTIES PREFIX "lib" OUTPUT_NAME fdi_${name}
@@ -33,10 +33,16 @@ target_compile_definitions(fdi_loader_test PRIVATE
 add_dependencies(fdi_loader_test ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS})
 gtest_discover_tests(fdi_loader_test DISCOVERY_TIMEOUT 60)
 
+# misbehaving_threshold: a test-only threshold compiled into the chain test, never a module.
+add_library(fdi_misbehaving_threshold_builtin OBJECT EXCLUDE_FROM_ALL
+            plugins/misbehaving_threshold.cpp)
+target_link_libraries(fdi_misbehaving_threshold_builtin PUBLIC fdi::core PRIVATE fdi_dev_flags)
+target_compile_definitions(fdi_misbehaving_threshold_builtin PRIVATE
+                           FDI_PLUGIN_NAME="misbehaving_threshold" FDI_STATIC_PLUGIN)
 add_executable(fdi_chain_test chain_test.cpp)
 target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_csv_replay_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
-  fdi_two_sided_cusum_builtin)
+  fdi_two_sided_cusum_builtin fdi_misbehaving_threshold_builtin)
 target_include_directories(fdi_chain_test PRIVATE support)
 gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
 
@@ -65,6 +71,11 @@ target_compile_definitions(fdi_cli_test PRIVATE FDI_EXE="$<TARGET_FILE:fdi_cli>"
 add_dependencies(fdi_cli_test fdi_cli ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS}
                  fdi_plugin_ship_propulsion)
 gtest_discover_tests(fdi_cli_test DISCOVERY_TIMEOUT 60)
+
+# Plugins link the core library only, never the host.
+add_test(NAME PluginsNeedOnlyTheCoreLibrary
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugins_need_core_test.sh ${FDI_BUILD_PLUGIN_DIR}
+                 ${FDI_TEST_PLUGIN_DIR})
 
 # Peak memory of a child process, for the long-replay test.
 add_executable(fdi_peak_rss tools/peak_rss.cpp)

@@ -12,6 +12,7 @@
 #include "fdi/csv.hpp"
 #include "fdi/error.hpp"
 #include "fdi/run.hpp"
+#include "fdi/run_folder.hpp"
 #include "fdi_test_support.hpp"
 
 namespace fdi {
@@ -373,6 +374,151 @@ faults = bias spike
   // After the fault, means 0.36, 0.27: limits and wide at 150 (bias), limits alone at 151.
   // With wide alone (never here) the answer would be `spike`, the more specific class.
   EXPECT_THAT(events, ::testing::Not(HasSubstr("unknown")));
+}
+
+TEST(Chain, AnAlarmPatternNoFaultExplainsIsIsolatedAsUnknown) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  // test.limits lists only `bias`, test.wide only `spike`: when both alarm, no fault explains it.
+  auto chain = Build(dir, std::string(kLimits) + R"(
+[threshold.wide]
+plugin = fixed_threshold
+lo = -0.3
+hi = 0.3
+
+[test.wide]
+residual = r
+threshold = threshold.wide
+faults = spike
+)");
+  testing::TempDir out;
+  RunToFolder(*chain, out / "run", false, 1);
+  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  // Spike: the 5-sample means are 0.39 for k = 50..54, above both bands at once: unknown.
+  EXPECT_THAT(events, HasSubstr("50,50,isolated,decision,unknown\n"));
+  // Fault: 0.27 at k = 102 sets off limits alone (bias); 0.36 at 103 adds wide: unknown.
+  EXPECT_THAT(events, HasSubstr("102,102,isolated,decision,bias\n"));
+  EXPECT_THAT(events, HasSubstr("103,103,isolated,decision,unknown\n"));
+}
+
+// The chain of kCommon + kLimits written in code, key by key.
+Config LimitsChainInCode(const fs::path& dir) {
+  Config c("in-code", dir);
+  c.Add("plant", "plugin", "csv_replay").Add("plant", "file", "test.csv");
+  c.Add("data.train", "plugin", "csv_replay").Add("data.train", "file", "train.csv");
+  c.Add("train", "data", "data.train").Add("train", "validation_fraction", "0.25");
+  c.Add("model.y", "plugin", "linear").Add("model.y", "inputs", "u");
+  c.Add("model.y", "target", "y").Add("model.y", "output", "y_hat");
+  c.Add("model.y", "file", "y.json");
+  c.Add("run", "grace", "10");
+  c.Add("residual.y", "plugin", "difference").Add("residual.y", "measured", "y");
+  c.Add("residual.y", "estimate", "y_hat").Add("residual.y", "output", "r");
+  c.Add("residual.y", "window", "5");
+  c.Add("threshold.y", "plugin", "fixed_threshold").Add("threshold.y", "lo", "-0.2");
+  c.Add("threshold.y", "hi", "0.2");
+  c.Add("test.limits", "residual", "r").Add("test.limits", "threshold", "threshold.y");
+  c.Add("test.limits", "faults", "bias");
+  return c;
+}
+
+TEST(Chain, AConfigWrittenInCodeRunsAsItsIniDoes) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  testing::TempDir out;
+  const auto run = [&](const Config& config, const std::string& name) {
+    auto chain = Chain::Build(config, loader);
+    std::ostringstream log;
+    chain->Train(log);
+    RunToFolder(*chain, out / name, false, 1);
+  };
+  run(Config::FromText(std::string(kCommon) + kLimits, "chain.ini", dir.path()), "ini");
+  run(LimitsChainInCode(dir.path()), "code");
+  for (const char* file : {"traces.csv", "events.csv", "config.ini"}) {
+    SCOPED_TRACE(file);
+    const std::string ini = testing::ReadText(out / "ini" / file);
+    EXPECT_FALSE(ini.empty());
+    EXPECT_EQ(testing::ReadText(out / "code" / file), ini);
+  }
+}
+
+// The message of building `config`, from the first ": " on (after its origin).
+std::string MessageAfterOrigin(const Config& config) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  try {
+    Chain::Build(config, loader);
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    return what.substr(what.find(": ") + 2);
+  }
+  return "no error";
+}
+
+TEST(Chain, AConfigWrittenInCodeGetsTheMessagesOfItsIni) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  const std::string ini = std::string(kCommon) + kLimits;
+  struct Mistake {
+    const char* section;
+    const char* key;
+    const char* value;
+    const char* says;
+  };
+  for (const Mistake& m : {Mistake{"threshold.y", "hj", "0.3", "has no key 'hj'"},
+                           Mistake{"run", "seed", "five", "'five'"},
+                           Mistake{"modle.z", "plugin", "linear", "unknown section [modle.z]"}}) {
+    SCOPED_TRACE(m.says);
+    Config code = LimitsChainInCode(dir.path());
+    code.Add(m.section, m.key, m.value);
+    const std::string from_ini = MessageAfterOrigin(Config::FromText(
+        ini + "\n[" + m.section + "]\n" + m.key + " = " + m.value + "\n", "chain.ini", dir.path()));
+    EXPECT_THAT(from_ini, HasSubstr(m.says));
+    EXPECT_EQ(MessageAfterOrigin(code), from_ini);
+  }
+  // What an INI line could not hold is refused as the INI reader refuses it.
+  Config code("in-code", dir.path());
+  EXPECT_THROW(code.Add("run", "seed", "1 # one"), ConfigError);
+  EXPECT_THROW(code.Add("run x", "seed", "1"), ConfigError);
+  EXPECT_THROW(code.Add("run", "se ed", "1"), ConfigError);
+}
+
+TEST(Chain, LimitsOutOfOrderStopTheRunNamingStageSampleAndTime) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[threshold.bad]
+plugin = misbehaving_threshold
+input = u
+at = 7
+)");
+  try {
+    chain->Run(1);
+    FAIL() << "no RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("[threshold.bad] (plugin misbehaving_threshold) failed at "
+                                    "sample 7 (t = 7 s)"));
+    EXPECT_THAT(e.what(), HasSubstr("lo = 2 and hi = 1 are not ordered"));
+  }
+}
+
+TEST(Chain, AStageThatWritesNaNStopsTheRunNamingStageSampleAndTime) {
+  testing::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[threshold.bad]
+plugin = misbehaving_threshold
+input = u
+at = 4
+mode = nan
+)");
+  try {
+    chain->Run(1);
+    FAIL() << "no RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("[threshold.bad] (plugin misbehaving_threshold) failed at "
+                                    "sample 4 (t = 4 s)"));
+    EXPECT_THAT(e.what(), HasSubstr("): it wrote NaN"));
+  }
 }
 
 }  // namespace

@@ -9,6 +9,10 @@ cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 cmake -S "$source" -B "$work/build" -G "$generator" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/build" > "$work/build.log"
+# The plugin needs the core library, not the host.
+needed=$(readelf -d "$work/build/libfdi_level_alarm.so" | grep NEEDED)
+grep -q 'libfdi-core\.so' <<< "$needed"
+if grep -q 'libfdi\.so' <<< "$needed"; then echo "the plugin needs the host: $needed" >&2; exit 1; fi
 fdi="$work/prefix/bin/fdi"
 listing=$("$fdi" plugins --plugin-path "$work/build")
 grep -q '| level_alarm | detector | 1.0.0 |' <<< "$listing"

@@ -20,6 +20,7 @@
 #include "fdi/io.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
+#include "fdi/run_folder.hpp"
 
 namespace fs = std::filesystem;
 namespace po = boost::program_options;

@@ -51,28 +51,25 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
   return FromText(text, name, base_dir, 0);
 }
 
-Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir,
-                        int depth) {
-  Config config;
-  config.name_ = name;
-  config.base_dir_ = base_dir;
+namespace {
 
-  // Pass 1: our own line scan, for line numbers in messages and for errors Program_options
-  // reports without one. Each `key = value` line is recorded in order.
-  struct Line {
-    std::string full_key;
-    int number;
-  };
-  std::vector<Line> lines;
-  std::map<std::string, int> section_lines;
+// Pass 1 over INI text: our own line scan, for line numbers in messages and for errors
+// Program_options reports without one.
+struct ScannedText {
+  std::map<std::string, std::vector<int>> key_lines;  // "section.key" -> its lines, in order
+  std::map<std::string, int> section_lines;           // where each section first starts
   std::vector<std::string> section_order;
+  std::string normalized;  // the text Program_options reads: headers written as [name]
+};
+
+ScannedText ScanLines(std::string_view text, const std::string& name) {
+  ScannedText scan;
   std::string section;
   std::istringstream in{std::string(text)};
   std::string raw;
-  std::string normalized;  // the text Program_options reads: headers written as [name]
   int number = 0;
   while (std::getline(in, raw)) {
-    normalized += raw + "\n";
+    scan.normalized += raw + "\n";
     ++number;
     const std::string line = StripComment(raw);
     const std::string where = name + ":" + std::to_string(number);
@@ -84,11 +81,11 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
         throw ConfigError(where + ": '" + section +
                           "' is not a valid section name (letters, digits, '_', '-' and '.').");
       }
-      normalized.resize(normalized.size() - raw.size() - 1);
-      normalized += "[" + section + "]\n";
-      if (!section_lines.contains(section)) {
-        section_lines[section] = number;
-        section_order.push_back(section);
+      scan.normalized.resize(scan.normalized.size() - raw.size() - 1);
+      scan.normalized += "[" + section + "]\n";
+      if (!scan.section_lines.contains(section)) {
+        scan.section_lines[section] = number;
+        scan.section_order.push_back(section);
       }
       continue;
     }
@@ -104,32 +101,38 @@ Config Config::FromText(std::string_view text, const std::string& name, const fs
     if (section.empty()) {
       throw ConfigError(where + ": key '" + key + "' stands before any [section].");
     }
-    lines.push_back(Line{section + "." + key, number});
+    scan.key_lines[section + "." + key].push_back(number);
   }
+  return scan;
+}
+
+}  // namespace
+
+Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir,
+                        int depth) {
+  Config config;
+  config.name_ = name;
+  config.base_dir_ = base_dir;
+  ScannedText scan = ScanLines(text, name);
 
   // Pass 2: Program_options parses the values; options come back in file order.
-  std::istringstream stream{normalized};
+  std::istringstream stream{scan.normalized};
   po::parsed_options parsed(nullptr);
   try {
     parsed = po::parse_config_file(stream, po::options_description(), true);
   } catch (const po::error& e) {
     throw ConfigError(name + ": " + e.what() + ".");
   }
-  for (const auto& name_section : section_order) {
-    config.Section(name_section, name + ":" + std::to_string(section_lines[name_section]));
+  for (const auto& name_section : scan.section_order) {
+    config.Section(name_section, name + ":" + std::to_string(scan.section_lines[name_section]));
   }
   std::map<std::string, std::size_t> seen;
   for (const auto& option : parsed.options) {
     const std::string& full = option.string_key;
-    // Match the option to the n-th line with the same full key.
-    std::size_t index = seen[full]++;
-    int line_number = 0;
-    for (const auto& line : lines) {
-      if (line.full_key == full && index-- == 0) {
-        line_number = line.number;
-        break;
-      }
-    }
+    // The option is the n-th line with the same full key.
+    const std::size_t index = seen[full]++;
+    const auto& numbers = scan.key_lines[full];
+    const int line_number = index < numbers.size() ? numbers[index] : 0;
     const auto dot = full.rfind('.');
     FDI_DEMAND(dot != std::string::npos, "every key stands in a section");
     ConfigSection& s = config.Section(full.substr(0, dot), name);
@@ -210,6 +213,28 @@ ConfigSection& Config::Section(const std::string& name, const std::string& origi
   }
   sections_.push_back(ConfigSection{name, origin, {}});
   return sections_.back();
+}
+
+Config::Config(std::string name, fs::path base_dir)
+    : name_(std::move(name)), base_dir_(std::move(base_dir)) {}
+
+Config& Config::Add(std::string_view section, std::string_view key, std::string_view value) {
+  const std::string name(section);
+  const std::string origin = name_ + ":" + name + "." + std::string(key);
+  if (!ValidSectionName(name)) {
+    throw ConfigError(origin + ": '" + name +
+                      "' is not a valid section name (letters, digits, '_', '-' and '.').");
+  }
+  if (!ValidKey(std::string(key))) {
+    throw ConfigError(origin + ": '" + std::string(key) +
+                      "' is not a valid key (letters, digits, '_', '-').");
+  }
+  if (value.find('#') != std::string_view::npos) {
+    throw ConfigError(origin + ": a value cannot hold '#', which starts a comment in an INI file.");
+  }
+  Section(name, name_ + ":" + name)
+      .entries.push_back(ConfigEntry{std::string(key), parse::Trim(value), origin, base_dir_});
+  return *this;
 }
 
 void Config::Override(std::string_view assignment) {

@@ -15,10 +15,7 @@
 namespace fdi {
 
 namespace fs = std::filesystem;
-
-const char* HostFingerprint() {
-  return FDI_BUILD_FINGERPRINT;
-}
+using detail::BuiltInRegistry;
 
 namespace {
 
@@ -27,16 +24,6 @@ constexpr std::string_view kSuffix = ".so";
 
 std::string LibraryName(std::string_view name) {
   return std::string(kPrefix) + std::string(name) + std::string(kSuffix);
-}
-
-// The plugins compiled into this executable, by name.
-struct BuiltInPlugin {
-  PluginInfoFunction* info;
-  PluginCreateFunction* create;
-};
-std::map<std::string, BuiltInPlugin, std::less<>>& BuiltInRegistry() {
-  static std::map<std::string, BuiltInPlugin, std::less<>> registry;
-  return registry;
 }
 
 // Plugins found in one folder: library names without prefix and suffix, sorted.
@@ -89,12 +76,6 @@ void CheckInfo(const PluginInfo& info, const fs::path& file, std::string_view na
 }
 
 }  // namespace
-
-namespace detail {
-StaticRegistration::StaticRegistration(PluginInfoFunction* info, PluginCreateFunction* create) {
-  BuiltInRegistry()[info().name] = BuiltInPlugin{info, create};
-}
-}  // namespace detail
 
 Plugin::Plugin(std::shared_ptr<const void> library, const PluginInfo& info,
                PluginCreateFunction* create, fs::path file)

@@ -7,7 +7,9 @@
 
 #include "fdi/config.hpp"
 #include "fdi/error.hpp"
+#include "fdi/events.hpp"
 #include "fdi/io.hpp"
+#include "fdi/run_folder.hpp"
 
 namespace fdi {
 

@@ -1,4 +1,5 @@
 #include "fdi/io.hpp"
+#include "fdi/run_folder.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

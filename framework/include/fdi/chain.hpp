@@ -10,6 +10,7 @@
 
 #include "fdi/config.hpp"
 #include "fdi/csv.hpp"
+#include "fdi/decision.hpp"
 #include "fdi/export.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/metrics.hpp"
@@ -18,20 +19,6 @@
 namespace fdi {
 
 class EventWriter;
-
-/// A residual test (`[test.NAME]`): one residual judged by a threshold's limits or by a change
-/// detector run on it, optionally gated by change detectors on the inputs, labelled with the
-/// faults it indicates. The framework's decision stage turns each test into an alarm, and the
-/// fault-signature table (which tests each fault sets off) turns the alarm pattern into an
-/// isolated fault.
-struct TestSpec {
-  std::string section;
-  std::string residual;
-  std::string threshold;  // section of a threshold, or ""
-  std::string detector;   // section of a change detector, or ""
-  std::vector<std::string> gates;
-  std::vector<std::string> faults;
-};
 
 /// Where a run writes, when it writes (either may be null).
 struct RunOutputs {
@@ -55,7 +42,8 @@ struct TrainReport {
   TrainSummary summary;
 };
 
-/// A chain: a plant, its stages wired by channel name, residual tests and the decision stage.
+/// A chain: a plant, its stages wired by channel name, residual tests and the decision stage
+/// (fdi/decision.hpp).
 /// Build checks the whole graph (plugins, roles, parameters, channels, order, tests) before
 /// anything runs. One chain runs on one thread; build one chain per thread to run in parallel.
 class FDI_EXPORT Chain {
@@ -95,28 +83,10 @@ class FDI_EXPORT Chain {
   /// The seed of `[run] seed`.
   std::uint64_t default_seed() const;
 
-  struct Impl;
-
  private:
+  struct Impl;
   explicit Chain(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
-};
-
-/// Streams events (alarm on/off, gate closed/open, isolated fault) to `events.csv`:
-/// `sample,t,event,source,detail`.
-class FDI_EXPORT EventWriter {
- public:
-  explicit EventWriter(const std::filesystem::path& file);
-  ~EventWriter();
-  EventWriter(const EventWriter&) = delete;
-  EventWriter& operator=(const EventWriter&) = delete;
-  void Write(std::int64_t sample, double t, std::string_view event, std::string_view source,
-             std::string_view detail);
-  void Close();
-
- private:
-  std::filesystem::path file_;
-  std::FILE* stream_ = nullptr;
 };
 
 }  // namespace fdi

@@ -34,11 +34,22 @@ struct ConfigSection {
 /// Relative paths keep the folder of the file they are written in.
 class FDI_EXPORT Config {
  public:
+  Config() = default;
+  /// An empty config, to be written in code with Add: `name` stands for it in messages, and
+  /// relative paths in its values are taken from `base_dir`.
+  Config(std::string name, std::filesystem::path base_dir);
+
   /// Reads a file; a line that is neither `[section]`, `key = value`, blank nor a `#` comment, a
   /// key outside any section, or a malformed section name is a ConfigError naming file and line.
   static Config FromFile(const std::filesystem::path& file);
   static Config FromText(std::string_view text, const std::string& name,
                          const std::filesystem::path& base_dir);
+
+  /// Appends `key = value` to `section` (created when absent), checked as an INI line is: the
+  /// section name, the key, and no '#' in the value. A repeatable key takes one value per call.
+  /// Messages name it "NAME:section.key". INI text is one way to write a config, this is another:
+  /// Chain::Build checks both alike.
+  Config& Add(std::string_view section, std::string_view key, std::string_view value);
 
   /// Applies `section.key=value` (from `--set`); the section is created when absent. A repeatable
   /// key's values are replaced, not appended.

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 #include "fdi/export.hpp"
@@ -14,27 +15,8 @@ FDI_EXPORT void WriteFileAtomically(const std::filesystem::path& file, std::stri
 /// Reads a whole (small) text file; throws DataError naming it.
 FDI_EXPORT std::string ReadTextFile(const std::filesystem::path& file);
 
-/// A run folder written whole or not at all. Files are written into a temporary sibling folder;
-/// Commit() renames it to the target. Without Commit (an error, an exception) the temporary
-/// folder is removed and the target is untouched. An existing target is refused unless `force`,
-/// and then replaced only at Commit.
-class FDI_EXPORT RunFolder {
- public:
-  RunFolder(std::filesystem::path target, bool force);
-  ~RunFolder();
-  RunFolder(const RunFolder&) = delete;
-  RunFolder& operator=(const RunFolder&) = delete;
-
-  /// Where to write file `name` now (inside the temporary folder).
-  std::filesystem::path File(std::string_view name) const;
-  const std::filesystem::path& target() const { return target_; }
-  void Commit();
-
- private:
-  std::filesystem::path target_;
-  std::filesystem::path staging_;
-  bool force_;
-  bool committed_ = false;
-};
+/// `target.TAG.PID`: a name beside `target` that only this process uses, for what is written
+/// before it is renamed into place.
+FDI_EXPORT std::filesystem::path Sibling(const std::filesystem::path& target, std::string_view tag);
 
 }  // namespace fdi

@@ -4,6 +4,9 @@
 // fingerprint of what must match for C++ objects to cross the boundary.
 
 #include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
 #include <type_traits>
 
 #include <Eigen/Core>
@@ -70,6 +73,14 @@ constexpr Role RoleOf() {
 
 /// Registration for plugins compiled into an executable (FDI_STATIC_PLUGIN), used by benchmarks
 /// and tests that compare a statically linked chain with the loaded one.
+/// A plugin compiled into the executable (FDI_STATIC_PLUGIN), found by name before any library.
+struct BuiltInPlugin {
+  PluginInfoFunction* info;
+  PluginCreateFunction* create;
+};
+/// The plugins compiled into this executable, by name.
+FDI_EXPORT std::map<std::string, BuiltInPlugin, std::less<>>& BuiltInRegistry();
+
 struct FDI_EXPORT StaticRegistration {
   StaticRegistration(PluginInfoFunction* info, PluginCreateFunction* create);
 };

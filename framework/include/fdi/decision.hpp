@@ -1,0 +1,94 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fdi/export.hpp"
+
+namespace fdi {
+
+class EventWriter;
+
+/// A residual test (`[test.NAME]`): one residual judged by a threshold's limits or by a change
+/// detector run on it, optionally gated by change detectors on the inputs, labelled with the
+/// faults it indicates.
+struct TestSpec {
+  std::string section;
+  std::string residual;
+  std::string threshold;  // section of a threshold, or ""
+  std::string detector;   // section of a change detector, or ""
+  std::vector<std::string> gates;
+  std::vector<std::string> faults;
+};
+
+/// A test resolved to channels of the chain's bus.
+struct JudgedTest {
+  TestSpec spec;
+  int residual = -1;
+  int threshold = -1;  // the threshold's stage index (whose evaluation flag is read), or -1
+  int lo = -1;         // the threshold's limit channels
+  int hi = -1;
+  int detector = -1;       // the detector's `active` channel, or -1
+  std::vector<int> gates;  // the gates' `active` channels
+  int alarm_channel = -1;  // where the decision writes the test's alarm (0 or 1)
+};
+
+/// The decision stage: turns each test into an alarm at every sample, and the pattern of alarms
+/// into an isolated fault through the fault-signature table (which tests each fault sets off).
+///
+/// - A threshold judges at its evaluations, and only when the gates were open at every sample
+///   since its previous evaluation; between evaluations its alarm holds. A detector judges at
+///   each sample. Nothing alarms while a gate is closed or during the warm-up.
+/// - A fault explains a pattern when every alarmed test lists it. Of the faults that explain
+///   it, the most specific (fewest tests in its signature) wins; faults with equal signatures
+///   share one label ("a|b"). No fault explains it: "unknown"; several equally specific:
+///   "ambiguous".
+class FDI_EXPORT Decision {
+ public:
+  /// At most 64 tests. `blind_channel` is where the decision writes 1 while any gate is closed.
+  Decision(std::vector<JudgedTest> tests, int blind_channel);
+
+  const std::vector<JudgedTest>& tests() const { return tests_; }
+  /// The isolation labels: one per fault signature (in order of signature), then "unknown" and
+  /// "ambiguous".
+  const std::vector<std::string>& labels() const { return labels_; }
+  /// The label index of an alarm pattern (bit i: test i alarms), or -1 for no alarm.
+  int Isolate(std::uint64_t pattern) const;
+
+  /// Clears the run state, before a run.
+  void Reset();
+
+  struct Verdict {
+    bool alarm = false;  // any test alarms
+    bool blind = false;  // any gate is closed
+    int isolated = -1;   // label index, or -1
+  };
+  /// Judges sample k at time t: reads the bus, writes the alarm and blind channels, and writes
+  /// changes to `events` (when not null). `evaluated[s]` says whether stage s (a threshold)
+  /// produced new limits at this sample.
+  Verdict Judge(std::int64_t k, double t, std::span<double> bus, std::span<const char> evaluated,
+                bool warmup, EventWriter* events);
+
+ private:
+  struct State {
+    bool open_since_evaluation = true;  // gates open at every sample since the last evaluation
+    bool alarm = false;
+  };
+
+  std::vector<JudgedTest> tests_;
+  int blind_channel_;
+  std::vector<std::string> labels_;
+  std::vector<std::pair<std::uint64_t, int>> signatures_;  // signature -> label
+  int unknown_ = -1;
+  int ambiguous_ = -1;
+  // run state
+  std::vector<State> state_;
+  bool was_blind_ = false;
+  int was_isolated_ = -1;
+  std::uint64_t last_pattern_ = 0;
+  int last_isolated_ = -1;
+};
+
+}  // namespace fdi

@@ -1,0 +1,216 @@
+#include "fdi/chain.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include "fdi/error.hpp"
+#include "residual_tests.hpp"
+#include "sections.hpp"
+#include "stages.hpp"
+#include "training.hpp"
+#include "wiring.hpp"
+
+namespace fdi {
+
+using chain::Describe;
+
+struct Chain::Impl {
+  std::vector<Params> resolved;
+  std::shared_ptr<const Plugin> plant_plugin;
+  Instance<Stage> plant_stage;
+  Plant* plant = nullptr;
+  std::vector<chain::Slot> slots;  // in run order
+  chain::Wiring main;
+  Params run_params;
+  std::optional<chain::TrainingData> training;
+  std::optional<Decision> decision;
+  std::vector<TestSpec> test_specs;
+  std::map<std::string, std::string> model_files;  // section -> file
+  std::vector<char> evaluated;                     // per slot: produced limits at this sample
+  bool ready = false;
+  double sample_period = 1.0;
+};
+
+std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& loader) {
+  chain::CheckSections(config);
+  if (config.Find("plant") == nullptr) {
+    throw ConfigError(config.name() + ": the chain needs a [plant] section.");
+  }
+  auto impl = std::make_unique<Impl>();
+  chain::OpenedStage plant = chain::OpenStage(config, loader, "plant", Role::kPlant);
+  impl->resolved.push_back(plant.params);
+  impl->plant_plugin = std::move(plant.plugin);
+  impl->plant_stage = std::move(plant.stage);
+  impl->plant = static_cast<Plant*>(impl->plant_stage.get());
+  impl->sample_period = impl->plant->plant_sample_period();
+
+  std::vector<chain::Slot> unordered =
+      chain::OpenStages(config, loader, impl->resolved, impl->model_files);
+  const std::vector<const Stage*> stages = chain::StagesOf(unordered);
+  const auto order =
+      chain::OrderStages(stages, chain::ListChannels(*impl->plant, stages), config.name());
+  for (const std::size_t s : order) impl->slots.push_back(std::move(unordered[s]));
+  chain::CheckNetworkLinks(impl->slots);
+  impl->main = chain::Wire(*impl->plant, chain::StagesOf(impl->slots), true);
+
+  impl->run_params = Resolve(config, "run", chain::RunSchema(), "", {});
+  impl->resolved.push_back(impl->run_params);
+  impl->training.emplace(config, loader, chain::StagesOf(impl->slots), impl->sample_period,
+                         impl->resolved);
+  impl->decision = chain::MakeDecision(config, impl->slots, impl->main, impl->resolved);
+  for (const auto& t : impl->decision->tests()) impl->test_specs.push_back(t.spec);
+  impl->evaluated.assign(impl->slots.size(), 0);
+  return std::unique_ptr<Chain>(new Chain(std::move(impl)));
+}
+
+Chain::Chain(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Chain::~Chain() {
+  // Stages die before the plugins (and so the libraries) that made them.
+  if (impl_) {
+    impl_->slots.clear();
+    impl_->training.reset();
+    impl_->plant_stage.reset();
+  }
+}
+
+Plant& Chain::plant() const {
+  return *impl_->plant;
+}
+
+std::vector<Stage*> Chain::stages() const {
+  std::vector<Stage*> stages;
+  for (const auto& slot : impl_->slots) stages.push_back(slot.stage.get());
+  return stages;
+}
+
+const std::vector<TestSpec>& Chain::tests() const {
+  return impl_->test_specs;
+}
+
+const std::vector<std::string>& Chain::channel_names() const {
+  return impl_->main.channels.names();
+}
+
+const std::vector<Params>& Chain::resolved() const {
+  return impl_->resolved;
+}
+
+std::int64_t Chain::warmup_samples() const {
+  return impl_->main.warmup;
+}
+
+std::uint64_t Chain::default_seed() const {
+  return static_cast<std::uint64_t>(impl_->run_params.GetInt("seed"));
+}
+
+nlohmann::json Chain::plugins() const {
+  nlohmann::json list = nlohmann::json::array();
+  const auto add = [&](const std::string& section, const Plugin& p) {
+    list.push_back({{"section", section},
+                    {"name", p.name()},
+                    {"version", p.version()},
+                    {"role", RoleName(p.role())}});
+  };
+  add("plant", *impl_->plant_plugin);
+  for (const auto& slot : impl_->slots) add(slot.stage->section(), *slot.plugin);
+  for (const auto& [section, plugin] : impl_->training->plugins()) add(section, *plugin);
+  return list;
+}
+
+std::vector<TrainReport> Chain::Train(std::ostream& log) {
+  auto reports = chain::TrainModels(impl_->slots, *impl_->training, impl_->model_files, log);
+  impl_->ready = false;
+  return reports;
+}
+
+void Chain::Ready() {
+  if (impl_->ready) return;
+  chain::LoadModels(impl_->slots, impl_->model_files);
+  chain::BindAndPrepare(impl_->slots, impl_->sample_period);
+  chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period);
+  impl_->ready = true;
+}
+
+nlohmann::json Chain::calibration() const {
+  nlohmann::json result = nlohmann::json::object();
+  for (const auto& slot : impl_->slots) {
+    nlohmann::json c = slot.stage->calibration();
+    if (!c.is_null()) result[slot.stage->section()] = std::move(c);
+  }
+  return result;
+}
+
+RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
+  Ready();
+  Impl& impl = *impl_;
+  chain::Wiring& w = impl.main;
+  Plant& plant = *impl.plant;
+  Decision& decision = *impl.decision;
+  plant.Start(seed);
+  for (auto& slot : impl.slots) slot.stage->Reset();
+  decision.Reset();
+  std::vector<int> fault_channels;
+  std::vector<std::string> fault_names;
+  for (int c = 0; c < w.plant_count; ++c) {
+    const std::string& name = w.channels.names()[static_cast<std::size_t>(w.plant_begin + c)];
+    if (name.starts_with(kFaultFlagPrefix)) {
+      fault_channels.push_back(w.plant_begin + c);
+      fault_names.push_back(name.substr(kFaultFlagPrefix.size()));
+    }
+  }
+  MetricsAccumulator metrics(fault_names, decision.labels(), impl.sample_period,
+                             impl.run_params.GetDouble("grace"));
+  std::vector<double> flags(fault_channels.size());
+  const std::span<double> plant_out(w.bus.data() + w.plant_begin,
+                                    static_cast<std::size_t>(w.plant_count));
+  std::int64_t k = 0;
+  const Stage* running = &plant;  // for messages; null while the chain itself works
+  const auto started = std::chrono::steady_clock::now();
+  try {
+    for (;; ++k) {
+      running = &plant;
+      if (!plant.Step(plant_out)) break;
+      const double t = plant.start_time() + static_cast<double>(k) * impl.sample_period;
+      w.bus[0] = t;
+      w.Push(0, k);
+      for (std::size_t s = 0; s < impl.slots.size(); ++s) {
+        chain::Slot& slot = impl.slots[s];
+        running = slot.stage.get();
+        w.Gather(s, k, slot.in);
+        const std::span<double> out(w.bus.data() + w.out_begin[s], slot.stage->outputs().size());
+        impl.evaluated[s] = slot.Step(out);
+        for (const double v : out) {
+          if (std::isnan(v)) throw RunError("it wrote NaN");
+        }
+        w.Push(static_cast<int>(s) + 1, k);
+      }
+      running = nullptr;
+      const bool warmup = k < w.warmup;
+      const Decision::Verdict verdict =
+          decision.Judge(k, t, w.bus, impl.evaluated, warmup, outputs.events);
+      for (std::size_t f = 0; f < fault_channels.size(); ++f) {
+        flags[f] = w.bus[static_cast<std::size_t>(fault_channels[f])];
+      }
+      metrics.Observe(t, flags, verdict.alarm, verdict.isolated, verdict.blind, warmup);
+      if (outputs.traces != nullptr) outputs.traces->Write(w.bus);
+    }
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    const std::string who = running != nullptr ? Describe(*running) : std::string("the chain");
+    throw RunError(who + " failed at sample " + std::to_string(k) + " (t = " +
+                   parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
+                   " s): " + e.what());
+  }
+  RunResult result;
+  result.compute_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result.metrics = metrics.Finish();
+  result.seed = seed;
+  return result;
+}
+
+}  // namespace fdi

@@ -1,0 +1,87 @@
+#include "residual_tests.hpp"
+
+#include "fdi/error.hpp"
+#include "sections.hpp"
+
+namespace fdi::chain {
+
+namespace {
+
+std::string Join(const std::vector<std::string>& words) {
+  std::string text;
+  for (std::size_t i = 0; i < words.size(); ++i) text += (i > 0 ? ", " : "") + words[i];
+  return text;
+}
+
+// The slot index of `section`, which must be a stage of `role`; `who` names the test.
+int SlotOf(const std::vector<Slot>& slots, const std::string& section, Role role,
+           const std::string& who) {
+  for (std::size_t s = 0; s < slots.size(); ++s) {
+    const Stage& stage = *slots[s].stage;
+    if (stage.section() != section) continue;
+    if (stage.role() != role) {
+      throw ConfigError(who + " names [" + section + "], which is a " + RoleName(stage.role()) +
+                        ", not a " + RoleName(role) + ".");
+    }
+    return static_cast<int>(s);
+  }
+  throw ConfigError(who + " names [" + section + "], which is not a section of this config.");
+}
+
+JudgedTest ResolveTest(const Params& params, const std::string& section, const std::string& who,
+                       const std::vector<Slot>& slots, const Wiring& w) {
+  JudgedTest t;
+  t.spec.section = section;
+  t.spec.residual = params.GetString("residual");
+  t.spec.threshold = params.Has("threshold") ? params.GetString("threshold") : "";
+  t.spec.detector = params.Has("detector") ? params.GetString("detector") : "";
+  t.spec.gates = params.GetList("gates");
+  t.spec.faults = params.GetList("faults");
+  t.residual = w.channels.Find(t.spec.residual);
+  if (t.residual < 0) {
+    throw ConfigError(who + " judges residual channel '" + t.spec.residual +
+                      "', which nothing in the chain writes. The channels are: " +
+                      Join(w.channels.names()) + ".");
+  }
+  if (t.spec.threshold.empty() == t.spec.detector.empty()) {
+    throw ConfigError(who +
+                      " needs exactly one of 'threshold = [threshold.NAME]' and "
+                      "'detector = [detector.NAME]'.");
+  }
+  if (!t.spec.threshold.empty()) {
+    t.threshold = SlotOf(slots, t.spec.threshold, Role::kThreshold, who);
+    t.lo = w.out_begin[static_cast<std::size_t>(t.threshold)];
+    t.hi = t.lo + 1;
+  } else {
+    const int s = SlotOf(slots, t.spec.detector, Role::kChangeDetector, who);
+    t.detector = w.out_begin[static_cast<std::size_t>(s)];
+  }
+  for (const auto& gate : t.spec.gates) {
+    const int s = SlotOf(slots, gate, Role::kChangeDetector, who);
+    t.gates.push_back(w.out_begin[static_cast<std::size_t>(s)]);
+  }
+  return t;
+}
+
+}  // namespace
+
+Decision MakeDecision(const Config& config, const std::vector<Slot>& slots, Wiring& w,
+                      std::vector<Params>& resolved) {
+  const auto sections = config.SectionsWithPrefix("test");
+  if (sections.size() > 64) throw ConfigError(config.name() + ": more than 64 tests.");
+  std::vector<JudgedTest> tests;
+  for (const auto& section : sections) {
+    Params params = Resolve(config, section, TestSchema(), "", {});
+    resolved.push_back(params);
+    tests.push_back(
+        ResolveTest(params, section, config.Origin(section) + ": [" + section + "]", slots, w));
+  }
+  // A test judges what the plant and the stages write, never another test's alarm.
+  for (auto& t : tests) {
+    t.alarm_channel = w.AddDecisionChannel(t.spec.section + ".alarm", "[" + t.spec.section + "]");
+  }
+  const int blind = w.AddDecisionChannel("blind", "the decision");
+  return Decision(std::move(tests), blind);
+}
+
+}  // namespace fdi::chain

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <vector>
+
+#include "fdi/config.hpp"
+#include "fdi/decision.hpp"
+#include "stages.hpp"
+#include "wiring.hpp"
+
+namespace fdi::chain {
+
+/// The decision of the `[test.NAME]` sections, resolved against the wired chain: each test's
+/// residual, limits, detector and gates become bus channels, and the decision's own channels
+/// (`<test>.alarm` for each test, then `blind`) are added to `w`. Resolved sections are appended
+/// to `resolved`.
+Decision MakeDecision(const Config& config, const std::vector<Slot>& slots, Wiring& w,
+                      std::vector<Params>& resolved);
+
+}  // namespace fdi::chain

@@ -1,0 +1,102 @@
+#include "sections.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "fdi/error.hpp"
+
+namespace fdi::chain {
+
+namespace {
+
+bool Known(const ConfigSection& section) {
+  const std::string& name = section.name;
+  const auto dot = name.find('.');
+  const std::string_view prefix = std::string_view(name).substr(0, dot);
+  return std::any_of(std::begin(kSectionKinds), std::end(kSectionKinds), [&](const SectionKind& k) {
+    return k.named ? dot != std::string::npos && prefix == k.prefix : name == k.prefix;
+  });
+}
+
+// "[plant], [run], ..., and [model.NAME], ...": the unnamed kinds, then the named ones.
+std::string KindList() {
+  std::string unnamed, named;
+  for (const auto& kind : kSectionKinds) {
+    std::string& list = kind.named ? named : unnamed;
+    if (!list.empty()) list += ", ";
+    list += "[" + std::string(kind.prefix) + (kind.named ? ".NAME]" : "]");
+  }
+  return unnamed + ", and " + named;
+}
+
+template <class F>
+const ParamSchema& Schema(F declare) {
+  static const ParamSchema schema = [&] {
+    ParamSchema s;
+    declare(s);
+    return s;
+  }();
+  return schema;
+}
+
+}  // namespace
+
+void CheckSections(const Config& config) {
+  for (const auto& section : config.sections()) {
+    if (Known(section)) continue;
+    const std::string& name = section.name;
+    const auto dot = name.find('.');
+    const std::string prefix = name.substr(0, dot);
+    std::string suggestion;
+    std::size_t best = 99;
+    for (const auto& kind : kSectionKinds) {
+      const std::size_t d = parse::EditDistance(prefix, kind.prefix);
+      if (d < best) {
+        best = d;
+        suggestion = kind.prefix;
+      }
+    }
+    throw ConfigError(section.origin + ": unknown section [" + name + "]. Sections are " +
+                      KindList() +
+                      (best <= 2 ? "; did you mean [" + suggestion +
+                                       (dot == std::string::npos ? "" : name.substr(dot)) + "]?"
+                                 : "."));
+  }
+}
+
+const ParamSchema& RunSchema() {
+  return Schema([](ParamSchema& s) {
+    s.Add("seed", 1, "", "Seed of the plant's random generators for `fdi run`").Min(0);
+    s.Add("grace", 30.0, "s",
+          "After each fault episode, alarms within this time are not counted as false")
+        .Min(0);
+  });
+}
+
+const ParamSchema& TrainSchema() {
+  return Schema([](ParamSchema& s) {
+    s.Add("data", ParamType::kList, "", "",
+          "Sections [data.NAME] of fault-free plants (simulated or recorded) to train and "
+          "calibrate on");
+    s.Add("validation_fraction", 0.2, "1",
+          "Share of each data source, taken from its end, held out for validation")
+        .Min(0.0)
+        .Max(0.9);
+    s.Add("seed", 1, "", "Seed of the data plants' noise and of training").Min(0);
+  });
+}
+
+const ParamSchema& TestSchema() {
+  return Schema([](ParamSchema& s) {
+    s.Required("residual", ParamType::kString, "", "The residual channel this test judges");
+    s.Optional("threshold", ParamType::kString, "",
+               "A [threshold.NAME] section whose limits judge the residual");
+    s.Optional("detector", ParamType::kString, "",
+               "A [detector.NAME] section run on the residual whose state is the alarm");
+    s.Add("gates", ParamType::kList, "", "",
+          "[detector.NAME] sections on the inputs: the test is suspended while any is active");
+    s.Add("faults", ParamType::kList, "", "", "The faults this test indicates (its signature)");
+  });
+}
+
+}  // namespace fdi::chain

@@ -1,0 +1,38 @@
+#pragma once
+
+#include <optional>
+#include <string_view>
+
+#include "fdi/config.hpp"
+#include "fdi/stage.hpp"
+
+namespace fdi::chain {
+
+/// A kind of config section: `[plant]` (unnamed) or `[model.NAME]` (named), and the role of the
+/// stage it opens, if it opens one.
+struct SectionKind {
+  std::string_view prefix;
+  bool named;
+  std::optional<Role> role;
+};
+
+/// Every section a chain config may hold, in the order the chain reads them. `[scenario]` belongs
+/// to plants whose `scenario =` names the config file itself.
+inline constexpr SectionKind kSectionKinds[] = {
+    {"plant", false, Role::kPlant},        {"run", false, std::nullopt},
+    {"train", false, std::nullopt},        {"scenario", false, std::nullopt},
+    {"model", true, Role::kModel},         {"residual", true, Role::kResidualGenerator},
+    {"threshold", true, Role::kThreshold}, {"detector", true, Role::kChangeDetector},
+    {"test", true, std::nullopt},          {"data", true, Role::kPlant},
+};
+
+/// Throws ConfigError for the first section of `config` that is not of a known kind, with the
+/// nearest known prefix as a suggestion.
+void CheckSections(const Config& config);
+
+/// The framework's own sections.
+const ParamSchema& RunSchema();
+const ParamSchema& TrainSchema();
+const ParamSchema& TestSchema();
+
+}  // namespace fdi::chain

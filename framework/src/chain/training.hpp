@@ -1,0 +1,59 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fdi/chain.hpp"
+#include "stages.hpp"
+
+namespace fdi::chain {
+
+/// The `[train]` section and the fault-free `[data.NAME]` plants it lists: what models train on
+/// and stages calibrate on.
+class TrainingData {
+ public:
+  /// Reads [train] and opens each [data.NAME] plant, checking that it provides what `stages`
+  /// (in run order) read and samples with `sample_period`; resolved sections are appended to
+  /// `resolved`.
+  TrainingData(const Config& config, const PluginLoader& loader,
+               const std::vector<const Stage*>& stages, double sample_period,
+               std::vector<Params>& resolved);
+
+  /// Whether the config has a [train] section with data.
+  bool has_data() const { return present_ && !plugins_.empty(); }
+  const Params& params() const { return params_; }
+  std::uint64_t seed() const { return static_cast<std::uint64_t>(params_.GetInt("seed")); }
+  std::size_t size() const { return plugins_.size(); }
+  /// A fresh instance of data plant i.
+  Instance<Stage> MakePlant(std::size_t i) const;
+  /// Section and plugin of each data plant.
+  const std::vector<std::pair<std::string, std::shared_ptr<const Plugin>>>& plugins() const {
+    return plugins_;
+  }
+
+  /// The rows `model` trains on: its inputs (delays applied) and targets from every data plant,
+  /// the last `validation_fraction` of each held out.
+  TrainingSet Assemble(const Model& model) const;
+
+ private:
+  bool present_ = false;
+  Params params_;
+  std::vector<std::pair<std::string, std::shared_ptr<const Plugin>>> plugins_;
+  std::vector<Params> data_params_;
+};
+
+/// Trains every trainable model on `data`, saves each to its file and logs figures to `log`.
+std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingData& data,
+                                     const std::map<std::string, std::string>& model_files,
+                                     std::ostream& log);
+
+/// Calibrates every stage that needs it on the fault-free data, in passes: each pass calibrates
+/// the stages whose inputs come from stages that are ready. Stages are reset after.
+void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample_period);
+
+}  // namespace fdi::chain

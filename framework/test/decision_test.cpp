@@ -1,0 +1,181 @@
+// The decision stage on hand-made buses: isolation by signatures (most specific wins, shared
+// labels, unknown, ambiguous) and per-sample judging (evaluations, the window rule after a closed
+// gate, warm-up, detectors), with the event stream checked line by line.
+
+#include "fdi/decision.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "fdi/events.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+// A test that only carries its fault list (isolation does not read channels).
+JudgedTest Listing(std::vector<std::string> faults) {
+  JudgedTest t;
+  t.spec.section = "test.x";
+  t.spec.faults = std::move(faults);
+  return t;
+}
+
+std::uint64_t Bits(std::initializer_list<int> tests) {
+  std::uint64_t pattern = 0;
+  for (const int i : tests) pattern |= std::uint64_t{1} << i;
+  return pattern;
+}
+
+std::string Label(const Decision& d, std::uint64_t pattern) {
+  const int label = d.Isolate(pattern);
+  return label < 0 ? "none" : d.labels()[static_cast<std::size_t>(label)];
+}
+
+TEST(DecisionIsolation, TheMostSpecificSignatureWinsNotTheFirstThatMatches) {
+  // wide = {0, 1, 2} comes first in every order (config, label, signature value 7 < 10);
+  // narrow = {1, 3} has fewer tests. Test 1 alone is explained by both: narrow wins. A rule
+  // taking the first signature that contains the pattern would answer `wide`.
+  const Decision d(
+      {Listing({"wide"}), Listing({"wide", "narrow"}), Listing({"wide"}), Listing({"narrow"})}, 9);
+  ASSERT_EQ(d.labels(), (std::vector<std::string>{"wide", "narrow", "unknown", "ambiguous"}));
+  EXPECT_EQ(Label(d, Bits({1})), "narrow");
+  EXPECT_EQ(Label(d, Bits({1, 3})), "narrow");
+  EXPECT_EQ(Label(d, Bits({0, 1})), "wide");  // only wide lists test 0
+  EXPECT_EQ(Label(d, Bits({0, 2})), "wide");
+  EXPECT_EQ(Label(d, 0), "none");
+}
+
+TEST(DecisionIsolation, AmbiguousWhenEquallySpecificUnknownWhenNoneExplains) {
+  // a = {0, 1}, b = {1, 2}: test 1 alone fits both, two tests each.
+  const Decision d({Listing({"a"}), Listing({"a", "b"}), Listing({"b"})}, 9);
+  EXPECT_EQ(Label(d, Bits({1})), "ambiguous");
+  EXPECT_EQ(Label(d, Bits({0})), "a");
+  EXPECT_EQ(Label(d, Bits({2, 1})), "b");
+  EXPECT_EQ(Label(d, Bits({0, 2})), "unknown");  // no fault sets off both
+  EXPECT_EQ(Label(d, Bits({0, 1, 2})), "unknown");
+}
+
+TEST(DecisionIsolation, FaultsWithEqualSignaturesShareALabel) {
+  // p and q are listed by exactly the same tests: they cannot be told apart, so one label.
+  const Decision d({Listing({"p", "r"}), Listing({"q", "p"}), Listing({"q"})}, 9);
+  // Signatures: p = {0, 1} = 3, r = {0} = 1, q = {1, 2} = 6; labels in signature order.
+  ASSERT_EQ(d.labels(), (std::vector<std::string>{"r", "p", "q", "unknown", "ambiguous"}));
+  const Decision shared({Listing({"p", "q"}), Listing({"q", "p"})}, 9);
+  ASSERT_EQ(shared.labels(), (std::vector<std::string>{"p|q", "unknown", "ambiguous"}));
+  EXPECT_EQ(Label(shared, Bits({0})), "p|q");
+  EXPECT_EQ(Label(shared, Bits({0, 1})), "p|q");
+}
+
+// Bus channels of the judging tests.
+enum : int { kT, kR, kLo, kHi, kActive, kGate, kAlarm0, kAlarm1, kBlind, kChannels };
+
+// Test 0: residual r against the limits of threshold stage 0, gated by `gate`.
+// Test 1: the detector whose `active` channel is kActive.
+Decision TwoTests() {
+  JudgedTest limits;
+  limits.spec.section = "test.limits";
+  limits.spec.faults = {"f"};
+  limits.residual = kR;
+  limits.threshold = 0;
+  limits.lo = kLo;
+  limits.hi = kHi;
+  limits.gates = {kGate};
+  limits.alarm_channel = kAlarm0;
+  JudgedTest cusum;
+  cusum.spec.section = "test.cusum";
+  cusum.spec.faults = {"f", "g"};
+  cusum.detector = kActive;
+  cusum.alarm_channel = kAlarm1;
+  return Decision({limits, cusum}, kBlind);
+}
+
+struct Sample {
+  double r;
+  bool evaluated;
+  bool gate;
+  bool active;
+};
+
+TEST(DecisionJudging, ThresholdsJudgeAtEvaluationsAndNotAfterAClosedGate) {
+  Decision d = TwoTests();
+  d.Reset();
+  testing::TempDir dir;
+  // Band [-1, 1]. k: what happens (expected alarm of test.limits, test.cusum).
+  const std::vector<Sample> samples = {
+      {0.0, true, false, false},   // 0: warm-up: nothing is judged (r in band anyway)
+      {5.0, false, false, false},  // 1: out of band, no evaluation: nothing yet
+      {5.0, true, false, false},   // 2: evaluation, out of band: alarm
+      {0.0, false, false, false},  // 3: back in band between evaluations: the alarm holds
+      {0.0, true, false, false},   // 4: evaluation in band: alarm off
+      {5.0, false, true, false},   // 5: gate closed: blind, nothing alarms
+      {5.0, true, false, false},   // 6: evaluation out of band, but the gate closed since 4: no
+      {5.0, true, false, false},   // 7: gate open since 6: alarm
+      {5.0, false, true, true},    // 8: gate closed: limits silent; the detector alarms
+      {0.0, true, false, false},   // 9: both off
+  };
+  const std::vector<std::pair<bool, bool>> expected = {
+      {false, false}, {false, false}, {true, false}, {true, false}, {false, false},
+      {false, false}, {false, false}, {true, false}, {false, true}, {false, false}};
+  {
+    EventWriter events(dir / "events.csv");
+    std::vector<double> bus(kChannels, 0.0);
+    bus[kLo] = -1.0;
+    bus[kHi] = 1.0;
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const Sample& s = samples[k];
+      bus[kT] = static_cast<double>(k);
+      bus[kR] = s.r;
+      bus[kGate] = s.gate ? 1.0 : 0.0;
+      bus[kActive] = s.active ? 1.0 : 0.0;
+      const std::vector<char> evaluated = {static_cast<char>(s.evaluated)};
+      const auto v =
+          d.Judge(static_cast<std::int64_t>(k), bus[kT], bus, evaluated, k == 0, &events);
+      SCOPED_TRACE("k = " + std::to_string(k));
+      EXPECT_EQ(bus[kAlarm0], expected[k].first ? 1.0 : 0.0);
+      EXPECT_EQ(bus[kAlarm1], expected[k].second ? 1.0 : 0.0);
+      EXPECT_EQ(v.alarm, expected[k].first || expected[k].second);
+      EXPECT_EQ(v.blind, s.gate);
+      EXPECT_EQ(bus[kBlind], s.gate ? 1.0 : 0.0);
+    }
+    events.Close();
+  }
+  // Signatures f = {0, 1}, g = {1}. test.limits alone: only f lists it; test.cusum alone: both
+  // list it, g with fewer tests.
+  EXPECT_EQ(testing::ReadText(dir / "events.csv"),
+            "sample,t,event,source,detail\n"
+            "2,2,alarm_on,test.limits,\n"
+            "2,2,isolated,decision,f\n"
+            "4,4,alarm_off,test.limits,\n"
+            "5,5,gate_closed,decision,\n"
+            "6,6,gate_open,decision,\n"
+            "7,7,alarm_on,test.limits,\n"
+            "7,7,isolated,decision,f\n"
+            "8,8,alarm_off,test.limits,\n"
+            "8,8,alarm_on,test.cusum,\n"
+            "8,8,gate_closed,decision,\n"
+            "8,8,isolated,decision,g\n"
+            "9,9,alarm_off,test.cusum,\n"
+            "9,9,gate_open,decision,\n");
+}
+
+TEST(DecisionJudging, ResetForgetsTheRunState) {
+  Decision d = TwoTests();
+  std::vector<double> bus(kChannels, 0.0);
+  bus[kLo] = -1.0;
+  bus[kHi] = 1.0;
+  bus[kR] = 5.0;
+  const std::vector<char> yes = {1}, no = {0};
+  EXPECT_TRUE(d.Judge(0, 0.0, bus, yes, false, nullptr).alarm);
+  EXPECT_TRUE(d.Judge(1, 1.0, bus, no, false, nullptr).alarm);  // held
+  d.Reset();
+  EXPECT_FALSE(d.Judge(0, 0.0, bus, no, false, nullptr).alarm);  // nothing held after Reset
+  const int isolated = d.Judge(1, 1.0, bus, yes, false, nullptr).isolated;
+  ASSERT_GE(isolated, 0);
+  EXPECT_EQ(d.labels()[static_cast<std::size_t>(isolated)], "f");
+}
+
+}  // namespace
+}  // namespace fdi
