@@ -34,7 +34,12 @@ target_link_libraries(fdi_core PUBLIC fdi_abi PRIVATE fdi_dev_flags)
 # What the host adds (libfdi): config, loader, chain and decision, runs and run folders, metrics,
 # bench campaigns and their reports.
 add_library(fdi SHARED
-  src/bench.cpp
+  src/bench/campaign.cpp
+  src/bench/figures.cpp
+  src/bench/output.cpp
+  src/bench/report.cpp
+  src/bench/results.cpp
+  src/bench/runner.cpp
   src/chain/chain.cpp
   src/chain/residual_tests.cpp
   src/chain/sections.cpp

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,10 +14,10 @@
 #include <unistd.h>
 
 #include "fdi/bench.hpp"
+#include "fdi/bench_output.hpp"
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
 #include "fdi/error.hpp"
-#include "fdi/io.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
 #include "fdi/run_folder.hpp"
@@ -76,12 +76,6 @@ Parsed Parse(const std::vector<std::string>& args, const po::options_description
 
 std::vector<std::string> Strings(const po::variables_map& vm, const char* key) {
   return vm.count(key) ? vm[key].as<std::vector<std::string>>() : std::vector<std::string>{};
-}
-
-fdi::Config LoadConfig(const po::variables_map& vm, const std::string& file) {
-  fdi::Config config = fdi::Config::FromFile(file);
-  for (const auto& assignment : Strings(vm, "set")) config.Override(assignment);
-  return config;
 }
 
 void PrintHelp(const char* synopsis, const char* text, const po::options_description& options) {
@@ -160,6 +154,13 @@ std::optional<ConfigCommand> ParseConfigCommand(const std::vector<std::string>& 
   return ConfigCommand{std::move(p), std::move(file)};
 }
 
+// The command's config with its --set overrides, built into a chain.
+std::unique_ptr<fdi::Chain> BuildChain(const ConfigCommand& cmd, const fdi::PluginLoader& loader) {
+  fdi::Config config = fdi::Config::FromFile(cmd.config_file);
+  for (const auto& assignment : Strings(cmd.parsed.vm, "set")) config.Override(assignment);
+  return fdi::Chain::Build(config, loader);
+}
+
 int Check(const std::vector<std::string>& args) {
   const auto cmd = ParseConfigCommand(args, CommonOptions(), "fdi check CONFIG [--set k=v]",
                                       "Loads every plugin, checks every key and wires the chain "
@@ -167,7 +168,7 @@ int Check(const std::vector<std::string>& args) {
                                       "nothing; exits 2 on the first problem.");
   if (!cmd) return kOk;
   const fdi::PluginLoader loader(Strings(cmd->parsed.vm, "plugin-path"));
-  const auto chain = fdi::Chain::Build(LoadConfig(cmd->parsed.vm, cmd->config_file), loader);
+  const auto chain = BuildChain(*cmd, loader);
   std::cout << cmd->config_file << ": the chain is wired.\n\nstages in run order:\n";
   const auto describe = [](const fdi::Stage& s) {
     std::cout << "  [" << s.section() << "] " << s.plugin() << " (" << fdi::RoleName(s.role())
@@ -213,7 +214,7 @@ int Simulate(const std::vector<std::string>& args) {
   if (!cmd) return kOk;
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
-  const auto chain = fdi::Chain::Build(LoadConfig(vm, cmd->config_file), loader);
+  const auto chain = BuildChain(*cmd, loader);
   const std::uint64_t seed =
       vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
   const std::string file = vm["output"].as<std::string>();
@@ -230,7 +231,7 @@ int Train(const std::vector<std::string>& args) {
                                       "found.");
   if (!cmd) return kOk;
   const fdi::PluginLoader loader(Strings(cmd->parsed.vm, "plugin-path"));
-  const auto chain = fdi::Chain::Build(LoadConfig(cmd->parsed.vm, cmd->config_file), loader);
+  const auto chain = BuildChain(*cmd, loader);
   const auto reports = chain->Train(std::cout);
   if (reports.empty()) std::cout << "no trainable model in the chain.\n";
   chain->Ready();
@@ -252,7 +253,7 @@ int Run(const std::vector<std::string>& args) {
   if (!cmd) return kOk;
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
-  const auto chain = fdi::Chain::Build(LoadConfig(vm, cmd->config_file), loader);
+  const auto chain = BuildChain(*cmd, loader);
   const std::uint64_t seed =
       vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
   const fs::path folder = vm.count("output") ? fs::path(vm["output"].as<std::string>())
@@ -263,55 +264,11 @@ int Run(const std::vector<std::string>& args) {
   return kOk;
 }
 
-bool IsCampaign(const std::string& file) {
-  const fdi::Config config = fdi::Config::FromFile(file);
-  return config.Find("campaign") != nullptr || !config.SectionsWithPrefix("chain").empty();
+// What a written report adds after its table: what it could not do, and where it is.
+void PrintWritten(const fdi::BenchWritten& written) {
+  if (!written.problem.empty()) std::cerr << "fdi bench: " << written.problem << "\n";
+  if (!written.folder.empty()) std::cout << "\nbench folder: " << written.folder.string() << "\n";
 }
-
-// "i/N" with 1 <= i <= N.
-std::pair<int, int> ParseShard(const std::string& text) {
-  const auto slash = text.find('/');
-  const auto i = fdi::parse::Int(text.substr(0, slash));
-  const auto n =
-      slash == std::string::npos ? std::nullopt : fdi::parse::Int(text.substr(slash + 1));
-  if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > 100000) {
-    throw fdi::ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
-  }
-  return {static_cast<int>(*i) - 1, static_cast<int>(*n)};
-}
-
-// Prints the table of complete results and writes the report into the run folder, if any.
-void Report(const fdi::BenchResults& results, fdi::RunFolder* run) {
-  fdi::PrintBenchTable(std::cout, fdi::ComputeFigures(results));
-  if (run == nullptr) return;
-  const std::string problem = fdi::WriteBenchReport(results, run->File(""));
-  run->Commit();
-  if (!problem.empty()) std::cerr << "fdi bench: " << problem << "\n";
-  std::cout << "\nbench folder: " << run->target().string() << "\n";
-}
-
-// A folder of its own under the system's temporary folder, removed with everything in it.
-class ScratchFolder {
- public:
-  ScratchFolder() {
-    std::string pattern = (fs::temp_directory_path() / "fdi-bench-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) {
-      throw fdi::RunError("Cannot create a folder under " + fs::temp_directory_path().string() +
-                          ".");
-    }
-    path_ = pattern;
-  }
-  ~ScratchFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  ScratchFolder(const ScratchFolder&) = delete;
-  ScratchFolder& operator=(const ScratchFolder&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 int Merge(const std::vector<std::string>& args) {
   po::options_description options("options");
@@ -332,28 +289,27 @@ int Merge(const std::vector<std::string>& args) {
   }
   const auto files = Strings(p.vm, "shards");
   if (files.empty()) throw fdi::ConfigError("usage: fdi bench merge SHARD.json... [-o DIR]");
-  std::vector<fdi::BenchResults> shards;
-  for (const auto& file : files) {
-    nlohmann::json json;
-    try {
-      json = nlohmann::json::parse(fdi::ReadTextFile(file));
-    } catch (const nlohmann::json::exception& e) {
-      throw fdi::DataError(file + ": not JSON (" + e.what() + ").");
-    }
-    shards.push_back(fdi::BenchResults::FromJson(json, file));
-  }
-  const fdi::BenchResults merged = fdi::MergeShards(std::move(shards), files);
-  std::string out = p.vm["output"].as<std::string>();
-  if (out.empty()) out = (fs::path("runs") / merged.campaign).string();
-  fdi::RunFolder run(out, p.vm.count("force") > 0);
-  Report(merged, &run);
+  PrintWritten(fdi::MergeShardsToFolder(files, p.vm["output"].as<std::string>(),
+                                        p.vm.count("force") > 0, std::cout));
   return kOk;
 }
 
-int Bench(const std::vector<std::string>& args) {
-  if (!args.empty() && args.front() == "merge") {
-    return Merge(std::vector<std::string>(args.begin() + 1, args.end()));
+// The campaign of `fdi bench`'s inputs: a campaign file, or chain configs with seeds and variants.
+fdi::Campaign LoadCampaign(const po::variables_map& vm, const std::vector<std::string>& inputs,
+                           bool campaign_mode) {
+  if (campaign_mode && (vm.count("seeds") || vm.count("variant"))) {
+    throw fdi::ConfigError(inputs.front() +
+                           " is a campaign: its runs and chains are in the file, not in --seeds "
+                           "or --variant.");
   }
+  if (campaign_mode) return fdi::Campaign::FromFile(inputs.front(), Strings(vm, "set"));
+  return fdi::Campaign::FromConfigs(
+      inputs, Strings(vm, "variant"),
+      fdi::ParseSeeds(vm.count("seeds") ? vm["seeds"].as<std::string>() : "1-5", "--seeds"),
+      Strings(vm, "set"));
+}
+
+po::options_description BenchCommandOptions() {
   auto options = CommonOptions();
   options.add_options()("jobs,j", po::value<int>()->default_value(0),
                         "threads (default 0: every core); results do not depend on it")(
@@ -369,6 +325,14 @@ int Bench(const std::vector<std::string>& args) {
       "configs only: NAME:KEY=VALUE[;KEY=VALUE...]: also run each config with these overrides, "
       "as the row CONFIG/NAME (repeatable)")("inputs", po::value<std::vector<std::string>>(),
                                              "a campaign file, or chain configs");
+  return options;
+}
+
+int Bench(const std::vector<std::string>& args) {
+  if (!args.empty() && args.front() == "merge") {
+    return Merge(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  const auto options = BenchCommandOptions();
   po::positional_options_description positional;
   positional.add("inputs", -1);
   const Parsed p = Parse(args, options, positional);
@@ -392,74 +356,38 @@ int Bench(const std::vector<std::string>& args) {
     throw fdi::ConfigError(
         "usage: fdi bench CAMPAIGN.ini [-j N] or fdi bench CONFIG... [--seeds 1-10]");
   }
-  const bool campaign_mode = inputs.size() == 1 && IsCampaign(inputs.front());
-  if (campaign_mode && (p.vm.count("seeds") || p.vm.count("variant"))) {
-    throw fdi::ConfigError(inputs.front() +
-                           " is a campaign: its runs and chains are in the file, not in --seeds "
-                           "or --variant.");
-  }
-  const fdi::Campaign campaign =
-      campaign_mode
-          ? fdi::Campaign::FromFile(inputs.front(), Strings(p.vm, "set"))
-          : fdi::Campaign::FromConfigs(
-                inputs, Strings(p.vm, "variant"),
-                fdi::ParseSeeds(p.vm.count("seeds") ? p.vm["seeds"].as<std::string>() : "1-5",
-                                "--seeds"),
-                Strings(p.vm, "set"));
+  const bool campaign_mode = inputs.size() == 1 && fdi::IsCampaignFile(inputs.front());
+  const fdi::Campaign campaign = LoadCampaign(p.vm, inputs, campaign_mode);
   const int jobs = p.vm["jobs"].as<int>();
   if (jobs < 0) throw fdi::ConfigError("--jobs " + std::to_string(jobs) + ": expected 0 or more.");
   fdi::BenchOptions options_run;
   options_run.threads = jobs;
   options_run.progress = isatty(fileno(stderr)) != 0;
-  if (p.vm.count("shard")) {
+  const bool sharded = p.vm.count("shard") > 0;
+  if (sharded) {
     std::tie(options_run.shard_index, options_run.shard_count) =
-        ParseShard(p.vm["shard"].as<std::string>());
+        fdi::ParseShard(p.vm["shard"].as<std::string>());
   }
   const bool force = p.vm.count("force") > 0;
-  const bool sharded = p.vm.count("shard") > 0;
   fs::path out;
   if (p.vm.count("output")) {
     out = p.vm["output"].as<std::string>();
   } else if (sharded) {
-    out = campaign.name + ".shard-" + std::to_string(options_run.shard_index + 1) + "-of-" +
-          std::to_string(options_run.shard_count) + ".json";
+    out = fdi::DefaultShardFile(campaign.name, options_run.shard_index, options_run.shard_count);
   } else if (campaign_mode) {
-    out = fs::path("runs") / campaign.name;
+    out = fdi::DefaultBenchFolder(campaign.name);
   }
   const fdi::PluginLoader loader(Strings(p.vm, "plugin-path"));
   if (sharded) {
-    std::error_code ec;
-    if (fs::exists(out, ec) && !force) {
-      throw fdi::ConfigError(
-          "'" + out.string() +
-          "' exists already; pass --force to replace it, or -o to pick another.");
-    }
-    const ScratchFolder models;  // a shard's models are not kept
-    options_run.models_folder = models.path();
-    std::ostringstream training;  // a shard's training log is dropped with its models
-    const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, training);
-    fdi::WriteFileAtomically(out, results.ToJson().dump(1) + "\n");
+    const fdi::BenchResults results =
+        fdi::RunShardToFile(campaign, loader, options_run, out, force);
     std::cout << "wrote shard " << options_run.shard_index + 1 << "/" << options_run.shard_count
               << " (" << results.jobs.size() << " of " << campaign.jobs() << " runs) to "
               << out.string() << "\n";
     return kOk;
   }
-  if (out.empty()) {
-    const ScratchFolder models;
-    options_run.models_folder = models.path();
-    std::ostringstream training;
-    Report(fdi::RunCampaign(campaign, loader, options_run, training), nullptr);
-    return kOk;
-  }
-  // The report folder is written whole at the end; the trained models go into its models/.
-  fdi::RunFolder run(out, force);
-  options_run.models_folder = fs::absolute(run.File("models"));
-  options_run.models_label = fs::absolute(run.target() / "models");
-  // Training figures go to train.log in the folder: stderr stays silent but for the progress bar.
-  std::ostringstream training;
-  const fdi::BenchResults results = fdi::RunCampaign(campaign, loader, options_run, training);
-  if (!training.str().empty()) fdi::WriteFileAtomically(run.File("train.log"), training.str());
-  Report(results, &run);
+  // Without -o, chain configs print their table only.
+  PrintWritten(fdi::RunBenchToFolder(campaign, loader, options_run, out, force, std::cout));
   return kOk;
 }
 

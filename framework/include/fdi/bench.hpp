@@ -61,6 +61,10 @@ struct FDI_EXPORT Campaign {
   std::string Digest() const;
 };
 
+/// Whether `file` is a campaign file (it has a [campaign] or a [chain.NAME] section) rather than
+/// a chain config.
+FDI_EXPORT bool IsCampaignFile(const std::filesystem::path& file);
+
 /// Seeds: "1,2,5" or "1-10" or a mix. `what` names the key or option in the error.
 FDI_EXPORT std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string& what);
 

@@ -1,0 +1,259 @@
+// Campaigns: the campaign file ([campaign], [generator], [scenarios], [chain.NAME] with sweeps),
+// the campaign of chain configs and variants, seeds, and the digest shards share.
+
+#include <algorithm>
+#include <cstdio>
+#include <string_view>
+#include <utility>
+
+#include "bench_text.hpp"
+#include "fdi/bench.hpp"
+#include "fdi/error.hpp"
+
+namespace fdi {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void DeclareCampaignParams(ParamSchema& s) {
+  s.Add("name", "", "", "The campaign's name (default: the file's name without .ini)");
+  s.Add("train", true, "",
+        "Train the chains' models before the runs, once per distinct training, into the output "
+        "folder's models/ (no: use the model files as they are)");
+  s.Add("target", "", "",
+        "The fault the curve and the delay plot show (default: the first fault a chain's tests "
+        "indicate)");
+}
+void DeclareGeneratorParams(ParamSchema& s) {
+  s.Required("scenario", ParamType::kPath, "",
+             "A scenario file whose random parts (profiles, fault ranges) each run draws from "
+             "its seed");
+  s.Required("runs", ParamType::kInt, "", "Number of generated runs").Min(1).Max(1e7);
+  s.Add("base_seed", 1, "", "Run i has seed base_seed + i").Min(0);
+}
+void DeclareScenariosParams(ParamSchema& s) {
+  s.Optional("file", ParamType::kPath, "",
+             "A scenario file (the plant's `scenario`), run with every seed; none: each chain's "
+             "own plant, with every seed")
+      .Repeatable();
+  s.Add("seeds", "1", "", "The seeds each file runs with: 1-10, or 1,4,9");
+}
+void DeclareChainParams(ParamSchema& s) {
+  s.Required("config", ParamType::kPath, "", "The chain's config file");
+  s.Optional("set", ParamType::kString, "", "An override SECTION.KEY=VALUE applied to this chain")
+      .Repeatable();
+  s.Optional("sweep", ParamType::kString, "",
+             "SECTION.KEY to sweep (a threshold scale): one point of the curve per value");
+  s.Optional("values", ParamType::kList, "", "The values of the swept key");
+}
+
+template <void (*Declare)(ParamSchema&)>
+const ParamSchema& Schema() {
+  static const ParamSchema schema = [] {
+    ParamSchema s;
+    Declare(s);
+    return s;
+  }();
+  return schema;
+}
+
+// FNV-1a, 64 bits, as 16 hex digits.
+std::string Fnv1a(std::string_view text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+void CheckSections(const Config& config) {
+  for (const auto& section : config.sections()) {
+    const std::string& n = section.name;
+    if (n != "campaign" && n != "generator" && n != "scenarios" && !n.starts_with("chain.")) {
+      throw ConfigError(section.origin + ": a campaign has no section [" + n +
+                        "]; its sections are [campaign], [generator], [scenarios] and "
+                        "[chain.NAME].");
+    }
+  }
+}
+
+// The runs of [generator] (seeds base_seed on), then those of [scenarios] (each file, or the
+// chains' own plant, with each seed).
+std::vector<BenchRun> ReadRuns(const Config& config, const fs::path& file) {
+  std::vector<BenchRun> runs;
+  if (config.Find("generator") != nullptr) {
+    const Params g = Resolve(config, "generator", Schema<DeclareGeneratorParams>(), "", {});
+    const auto base = static_cast<std::uint64_t>(g.GetInt("base_seed"));
+    for (std::int64_t i = 0; i < g.GetInt("runs"); ++i) {
+      runs.push_back({g.GetPath("scenario"), base + static_cast<std::uint64_t>(i)});
+    }
+  }
+  if (config.Find("scenarios") != nullptr) {
+    const Params s = Resolve(config, "scenarios", Schema<DeclareScenariosParams>(), "", {});
+    const auto seeds = ParseSeeds(s.GetString("seeds"), config.Origin("scenarios") + ": seeds");
+    if (s.Has("file")) {
+      for (const auto& f : s.GetAll("file")) {
+        for (const auto seed : seeds) runs.push_back({fs::path(f), seed});
+      }
+    } else {
+      for (const auto seed : seeds) runs.push_back({fs::path(), seed});
+    }
+  }
+  if (runs.empty()) {
+    throw ConfigError(file.string() +
+                      ": the campaign has no runs; give a [generator] (scenario, runs) or "
+                      "[scenarios] (seeds, and scenario files).");
+  }
+  return runs;
+}
+
+// The chains of one [chain.NAME] section: one, or one per swept value.
+void ReadChain(const Config& config, const std::string& section,
+               const std::vector<std::string>& sets, std::vector<BenchChain>& chains) {
+  const Params c = Resolve(config, section, Schema<DeclareChainParams>(), "", {});
+  const std::string family = section.substr(6);
+  Config base;
+  try {
+    base = Config::FromFile(c.GetPath("config"));
+  } catch (const ConfigError& e) {
+    throw ConfigError(config.Origin(section) + ": [" + section + "] config = '" +
+                      c.GetPath("config").string() + "': " + e.what());
+  }
+  for (const auto& assignment : sets) base.Override(assignment);
+  if (c.Has("set")) {
+    for (const auto& assignment : c.GetAll("set")) base.Override(assignment);
+  }
+  if (c.Has("sweep") != c.Has("values")) {
+    throw ConfigError(config.Origin(section) + ": [" + section +
+                      "] needs both 'sweep = SECTION.KEY' and 'values = V1 V2 ...', or neither.");
+  }
+  if (!c.Has("sweep")) {
+    chains.push_back({family, family, "", "", std::move(base)});
+    return;
+  }
+  const std::string key = c.GetString("sweep");
+  const auto values = c.GetList("values");
+  if (values.empty()) {
+    throw ConfigError(config.Origin(section) + ": [" + section + "] values is empty.");
+  }
+  for (const auto& v : values) {
+    Config point = base;
+    point.Override(key + "=" + v);
+    chains.push_back({family + "@" + v, family, key, v, std::move(point)});
+  }
+}
+
+void CheckChainNames(const fs::path& file, const std::vector<BenchChain>& chains) {
+  if (chains.empty()) {
+    throw ConfigError(file.string() +
+                      ": the campaign has no [chain.NAME] section (config = FILE).");
+  }
+  for (std::size_t i = 0; i < chains.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (chains[i].name == chains[j].name) {
+        throw ConfigError(file.string() + ": two chains are named " + chains[i].name +
+                          " (a value listed twice in 'values'?).");
+      }
+    }
+  }
+}
+
+// --variant NAME:SECTION.KEY=VALUE[;...] as its name and overrides.
+std::pair<std::string, std::vector<std::string>> ParseVariant(const std::string& text) {
+  const auto colon = text.find(':');
+  std::vector<std::string> overrides;
+  if (colon != std::string::npos) {
+    for (std::size_t begin = colon + 1; begin <= text.size();) {
+      const auto end = std::min(text.find(';', begin), text.size());
+      if (end > begin) overrides.push_back(text.substr(begin, end - begin));
+      begin = end + 1;
+    }
+  }
+  if (colon == 0 || colon == std::string::npos || overrides.empty()) {
+    throw ConfigError("--variant '" + text +
+                      "': expected NAME:SECTION.KEY=VALUE[;SECTION.KEY=VALUE...].");
+  }
+  return {text.substr(0, colon), std::move(overrides)};
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string& what) {
+  std::vector<std::uint64_t> seeds;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = parse::Trim(std::string_view(text).substr(begin, end - begin));
+    const auto dash = item.find('-');
+    const auto a = parse::Int(item.substr(0, dash));
+    const auto b = dash == std::string::npos ? a : parse::Int(item.substr(dash + 1));
+    if (!a || !b || *a < 0 || *b < *a || *b - *a > 1000000) {
+      throw ConfigError(what + ": '" + item + "' is not a seed or a range such as 1-10.");
+    }
+    for (auto s = *a; s <= *b; ++s) seeds.push_back(static_cast<std::uint64_t>(s));
+    begin = end + 1;
+  }
+  return seeds;
+}
+
+bool IsCampaignFile(const fs::path& file) {
+  const Config config = Config::FromFile(file);
+  return config.Find("campaign") != nullptr || !config.SectionsWithPrefix("chain").empty();
+}
+
+Campaign Campaign::FromFile(const fs::path& file, const std::vector<std::string>& sets) {
+  const Config config = Config::FromFile(file);
+  CheckSections(config);
+  Campaign campaign;
+  const Params head = Resolve(config, "campaign", Schema<DeclareCampaignParams>(), "", {});
+  campaign.name = head.GetString("name").empty() ? file.stem().string() : head.GetString("name");
+  campaign.train = head.GetBool("train");
+  campaign.target = head.GetString("target");
+  campaign.runs = ReadRuns(config, file);
+  for (const auto& section : config.SectionsWithPrefix("chain")) {
+    ReadChain(config, section, sets, campaign.chains);
+  }
+  CheckChainNames(file, campaign.chains);
+  return campaign;
+}
+
+Campaign Campaign::FromConfigs(const std::vector<std::string>& files,
+                               const std::vector<std::string>& variants,
+                               const std::vector<std::uint64_t>& seeds,
+                               const std::vector<std::string>& sets) {
+  Campaign campaign;
+  campaign.name = "bench";
+  campaign.train = false;
+  // A variant is a name and overrides applied after --set.
+  std::vector<std::pair<std::string, std::vector<std::string>>> parsed{{"", {}}};
+  for (const auto& text : variants) parsed.push_back(ParseVariant(text));
+  for (const auto& file : files) {
+    const std::string stem = fs::path(file).stem().string();
+    for (const auto& [name, overrides] : parsed) {
+      Config config = Config::FromFile(file);
+      for (const auto& assignment : sets) config.Override(assignment);
+      for (const auto& assignment : overrides) config.Override(assignment);
+      const std::string chain = name.empty() ? stem : stem + "/" + name;
+      campaign.chains.push_back({chain, chain, "", "", std::move(config)});
+    }
+  }
+  for (const auto seed : seeds) campaign.runs.push_back({fs::path(), seed});
+  return campaign;
+}
+
+std::string Campaign::Digest() const {
+  std::string text = "train " + std::to_string(train) + "\n";
+  for (const auto& c : chains) {
+    text += "chain " + c.name + "\n" + bench_text::ConfigText(c.config, nullptr);
+  }
+  for (const auto& r : runs) {
+    text += "run " + r.scenario.string() + " " + std::to_string(r.seed) + "\n";
+  }
+  return Fnv1a(text);
+}
+
+}  // namespace fdi

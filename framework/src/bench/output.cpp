@@ -1,0 +1,118 @@
+// Where `fdi bench` writes: shard names, default folders, the scratch folder for models that are
+// not kept, and runs and merges written whole into their report folder or shard file.
+
+#include "fdi/bench_output.hpp"
+
+#include <stdlib.h>
+
+#include <optional>
+#include <sstream>
+#include <system_error>
+
+#include "fdi/error.hpp"
+#include "fdi/io.hpp"
+#include "fdi/params.hpp"
+
+namespace fdi {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+BenchResults ReadShardFile(const std::string& file) {
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(ReadTextFile(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(file + ": not JSON (" + e.what() + ").");
+  }
+  return BenchResults::FromJson(json, file);
+}
+
+// Prints the table of complete results, writes the report into the run folder and commits it.
+BenchWritten Report(const BenchResults& results, RunFolder& run, std::ostream& table) {
+  PrintBenchTable(table, ComputeFigures(results));
+  BenchWritten written{run.target(), WriteBenchReport(results, run.File(""))};
+  run.Commit();
+  return written;
+}
+
+}  // namespace
+
+std::pair<int, int> ParseShard(const std::string& text) {
+  const auto slash = text.find('/');
+  const auto i = parse::Int(text.substr(0, slash));
+  const auto n = slash == std::string::npos ? std::nullopt : parse::Int(text.substr(slash + 1));
+  if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > 100000) {
+    throw ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
+  }
+  return {static_cast<int>(*i) - 1, static_cast<int>(*n)};
+}
+
+fs::path DefaultShardFile(const std::string& campaign, int shard_index, int shard_count) {
+  return campaign + ".shard-" + std::to_string(shard_index + 1) + "-of-" +
+         std::to_string(shard_count) + ".json";
+}
+
+fs::path DefaultBenchFolder(const std::string& campaign) {
+  return fs::path("runs") / campaign;
+}
+
+ScratchFolder::ScratchFolder() {
+  std::string pattern = (fs::temp_directory_path() / "fdi-bench-XXXXXX").string();
+  if (mkdtemp(pattern.data()) == nullptr) {
+    throw RunError("Cannot create a folder under " + fs::temp_directory_path().string() + ".");
+  }
+  path_ = pattern;
+}
+
+ScratchFolder::~ScratchFolder() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+BenchWritten RunBenchToFolder(const Campaign& campaign, const PluginLoader& loader,
+                              BenchOptions options, const fs::path& folder, bool force,
+                              std::ostream& table) {
+  std::ostringstream training;
+  if (folder.empty()) {
+    const ScratchFolder models;
+    options.models_folder = models.path();
+    PrintBenchTable(table, ComputeFigures(RunCampaign(campaign, loader, options, training)));
+    return {};
+  }
+  // The report folder is written whole at the end; the trained models go into its models/.
+  RunFolder run(folder, force);
+  options.models_folder = fs::absolute(run.File("models"));
+  options.models_label = fs::absolute(run.target() / "models");
+  // Training figures go to train.log in the folder: the log stream stays silent.
+  const BenchResults results = RunCampaign(campaign, loader, options, training);
+  if (!training.str().empty()) WriteFileAtomically(run.File("train.log"), training.str());
+  return Report(results, run, table);
+}
+
+BenchResults RunShardToFile(const Campaign& campaign, const PluginLoader& loader,
+                            BenchOptions options, const fs::path& file, bool force) {
+  std::error_code ec;
+  if (fs::exists(file, ec) && !force) {
+    throw ConfigError("'" + file.string() +
+                      "' exists already; pass --force to replace it, or -o to pick another.");
+  }
+  const ScratchFolder models;  // a shard's models are not kept
+  options.models_folder = models.path();
+  std::ostringstream training;  // a shard's training log is dropped with its models
+  BenchResults results = RunCampaign(campaign, loader, options, training);
+  WriteFileAtomically(file, results.ToJson().dump(1) + "\n");
+  return results;
+}
+
+BenchWritten MergeShardsToFolder(const std::vector<std::string>& files, const fs::path& folder,
+                                 bool force, std::ostream& table) {
+  std::vector<BenchResults> shards;
+  for (const auto& file : files) shards.push_back(ReadShardFile(file));
+  const BenchResults merged = MergeShards(std::move(shards), files);
+  RunFolder run(folder.empty() ? DefaultBenchFolder(merged.campaign) : folder, force);
+  return Report(merged, run, table);
+}
+
+}  // namespace fdi
