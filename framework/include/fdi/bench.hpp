@@ -1,7 +1,8 @@
 #pragma once
 
 // `fdi bench`: campaigns of many chains over many scenarios, run in parallel, sharded, merged and
-// reported (markdown, CSV, JSON, gnuplot).
+// reported (markdown, CSV, JSON, gnuplot). Where the report and the shards go:
+// fdi/bench_output.hpp.
 
 #include <cstdint>
 #include <filesystem>
