@@ -20,7 +20,6 @@
 #include "fdi/error.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
-#include "fdi/run_folder.hpp"
 
 namespace fs = std::filesystem;
 namespace po = boost::program_options;

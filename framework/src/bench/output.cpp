@@ -12,6 +12,7 @@
 #include "fdi/error.hpp"
 #include "fdi/io.hpp"
 #include "fdi/params.hpp"
+#include "fdi/run_folder.hpp"
 
 namespace fdi {
 
