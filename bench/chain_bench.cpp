@@ -150,7 +150,7 @@ grace = 60
 constexpr const char* kPlugins[] = {"csv_replay", "linear", "difference", "fixed_threshold",
                                     "two_sided_cusum"};
 
-using fdi::testing::TempDir;
+using fdi::test::TempDir;
 
 int Main(int argc, char** argv) {
   if (!fdi::bench::InitializeInterleaved(argc, argv, kRepetitions)) return 1;

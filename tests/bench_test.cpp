@@ -149,36 +149,36 @@ const char* const kCusumJudge =
     "[test.speed]\nresidual = r_U\ndetector = detector.cusum\nfaults = engine_gain\n";
 
 struct ShipCampaign {
-  testing::TempDir dir;
+  test::TempDir dir;
   fs::path file;
 };
 
 // Random lever; a gain fault whose time the scenario fixes; the run seed draws the noise and the
 // profile.
 void WriteShipScenarios(const fs::path& dir) {
-  testing::WriteText(dir / "train.ini",
-                     "[scenario]\nduration = 3000\nmode = combinator\ninitial_lever = 0.7\n"
-                     "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 500\nseed = 11\n");
-  testing::WriteText(dir / "test.ini",
-                     "[scenario]\nduration = 1500\nmode = combinator\ninitial_lever = 0.7\n"
-                     "lever = random\nlever_levels = 0.5 0.95\nlever_dwell = 200 500\nseed = 12\n"
-                     "fault = engine_gain 700 400 -0.25\n");
+  test::WriteText(dir / "train.ini",
+                  "[scenario]\nduration = 3000\nmode = combinator\ninitial_lever = 0.7\n"
+                  "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 500\nseed = 11\n");
+  test::WriteText(dir / "test.ini",
+                  "[scenario]\nduration = 1500\nmode = combinator\ninitial_lever = 0.7\n"
+                  "lever = random\nlever_levels = 0.5 0.95\nlever_dwell = 200 500\nseed = 12\n"
+                  "fault = engine_gain 700 400 -0.25\n");
 }
 
 std::unique_ptr<ShipCampaign> MakeShipCampaign(const std::string& extra_chains) {
   auto c = std::make_unique<ShipCampaign>();
   const fs::path& dir = c->dir.path();
   WriteShipScenarios(dir);
-  testing::WriteText(dir / "fixed.ini", ShipChain(dir, kFixedJudge));
-  testing::WriteText(dir / "cusum.ini", ShipChain(dir, kCusumJudge));
+  test::WriteText(dir / "fixed.ini", ShipChain(dir, kFixedJudge));
+  test::WriteText(dir / "cusum.ini", ShipChain(dir, kCusumJudge));
   c->file = dir / "campaign.ini";
-  testing::WriteText(c->file,
-                     "[campaign]\ntrain = yes\n"
-                     "[generator]\nscenario = test.ini\nruns = 7\nbase_seed = 40\n"
-                     "[chain.fixed]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
-                     "values = 3 5\n"
-                     "[chain.cusum]\nconfig = cusum.ini\n" +
-                         extra_chains);
+  test::WriteText(c->file,
+                  "[campaign]\ntrain = yes\n"
+                  "[generator]\nscenario = test.ini\nruns = 7\nbase_seed = 40\n"
+                  "[chain.fixed]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
+                  "values = 3 5\n"
+                  "[chain.cusum]\nconfig = cusum.ini\n" +
+                      extra_chains);
   return c;
 }
 
@@ -288,16 +288,16 @@ TEST(Bench, TheDummiesDetectAllOrNothingWithTheFalseAlarmsExpected) {
   const auto c = MakeShipCampaign(
       "[chain.never]\nconfig = never.ini\n"
       "[chain.always]\nconfig = always.ini\n");
-  testing::WriteText(c->dir / "never.ini",
-                     ShipChain(c->dir.path(),
-                               "[detector.never]\nplugin = never_alarm\ninput = r_U\n"
-                               "[test.speed]\nresidual = r_U\ndetector = detector.never\n"
-                               "faults = engine_gain\n"));
-  testing::WriteText(c->dir / "always.ini",
-                     ShipChain(c->dir.path(),
-                               "[detector.always]\nplugin = always_alarm\ninput = r_U\n"
-                               "[test.speed]\nresidual = r_U\ndetector = detector.always\n"
-                               "faults = engine_gain\n"));
+  test::WriteText(c->dir / "never.ini",
+                  ShipChain(c->dir.path(),
+                            "[detector.never]\nplugin = never_alarm\ninput = r_U\n"
+                            "[test.speed]\nresidual = r_U\ndetector = detector.never\n"
+                            "faults = engine_gain\n"));
+  test::WriteText(c->dir / "always.ini",
+                  ShipChain(c->dir.path(),
+                            "[detector.always]\nplugin = always_alarm\ninput = r_U\n"
+                            "[test.speed]\nresidual = r_U\ndetector = detector.always\n"
+                            "faults = engine_gain\n"));
   const Campaign campaign = Campaign::FromFile(c->file, {});
   std::ostringstream log;
   BenchOptions options;
@@ -330,25 +330,25 @@ TEST(Bench, TheDummiesDetectAllOrNothingWithTheFalseAlarmsExpected) {
 // ---------------------------------------------------------------------------
 
 std::string CampaignError(const std::string& text) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteShipScenarios(dir.path());
-  testing::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
-  testing::WriteText(dir / "c.ini", text);
-  return testing::ConfigErrorOf([&] { Campaign::FromFile(dir / "c.ini", {}); });
+  test::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
+  test::WriteText(dir / "c.ini", text);
+  return test::ConfigErrorOf([&] { Campaign::FromFile(dir / "c.ini", {}); });
 }
 
 TEST(Bench, AnUnknownSweptKeyNamesTheChainAndTheKey) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteShipScenarios(dir.path());
-  testing::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
-  testing::WriteText(dir / "c.ini",
-                     "[campaign]\ntrain = no\n[generator]\nscenario = test.ini\n"
-                     "runs = 2\n[chain.a]\nconfig = fixed.ini\n"
-                     "sweep = threshold.fixed.kk\nvalues = 3\n");
+  test::WriteText(dir / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
+  test::WriteText(dir / "c.ini",
+                  "[campaign]\ntrain = no\n[generator]\nscenario = test.ini\n"
+                  "runs = 2\n[chain.a]\nconfig = fixed.ini\n"
+                  "sweep = threshold.fixed.kk\nvalues = 3\n");
   const Campaign campaign = Campaign::FromFile(dir / "c.ini", {});
   std::ostringstream log;
   const std::string m =
-      testing::ConfigErrorOf([&] { RunCampaign(campaign, Loader(), BenchOptions{}, log); });
+      test::ConfigErrorOf([&] { RunCampaign(campaign, Loader(), BenchOptions{}, log); });
   EXPECT_THAT(m, HasSubstr("chain a@3: "));
   EXPECT_THAT(m, HasSubstr("has no key 'kk'; did you mean 'k'?"));
 }

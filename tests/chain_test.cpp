@@ -24,7 +24,7 @@ using ::testing::HasSubstr;
 // u cycles 0..9; y = 2 u + 1 exactly. In test.csv, y carries a spike of +1.95 at k = 50 (not a
 // fault: a false alarm for the detectors) and a bias of +0.45 for k in [100, 150) (fault `bias`).
 // The gate channel d is 10 for k in [48, 50), else 0.
-void WriteRecordings(const testing::TempDir& dir) {
+void WriteRecordings(const test::TempDir& dir) {
   std::ostringstream train, test;
   train << "t,u,y,d\n";
   test << "t,u,y,d,fault_bias\n";
@@ -35,8 +35,8 @@ void WriteRecordings(const testing::TempDir& dir) {
     test << k << "," << k % 10 << "," << y << "," << (k >= 48 && k < 50 ? 10 : 0) << ","
          << (fault ? 1 : 0) << "\n";
   }
-  testing::WriteText(dir / "train.csv", train.str());
-  testing::WriteText(dir / "test.csv", test.str());
+  test::WriteText(dir / "train.csv", train.str());
+  test::WriteText(dir / "test.csv", test.str());
 }
 
 const char* const kCommon = R"(
@@ -63,7 +63,7 @@ file = y.json
 grace = 10
 )";
 
-std::unique_ptr<Chain> Build(const testing::TempDir& dir, const std::string& extra) {
+std::unique_ptr<Chain> Build(const test::TempDir& dir, const std::string& extra) {
   static const PluginLoader loader = PluginLoader::BuiltIn();
   auto chain =
       Chain::Build(Config::FromText(std::string(kCommon) + extra, "chain.ini", dir.path()), loader);
@@ -92,7 +92,7 @@ faults = bias
 )";
 
 TEST(Chain, LimitsOnWindowedResidualGiveHandComputedDelayAndFalseAlarms) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, kLimits);
   const MetricsSummary m = chain->Run(1).metrics;
@@ -117,7 +117,7 @@ TEST(Chain, LimitsOnWindowedResidualGiveHandComputedDelayAndFalseAlarms) {
 }
 
 TEST(Chain, CusumOnRawResidualGivesHandComputedDelayAndAlarmTime) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, R"(
 [residual.y]
@@ -152,7 +152,7 @@ faults = bias
 }
 
 TEST(Chain, GateSuspendsTheTestAndCountsBlindTime) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   std::string stages = kLimits;
   stages.replace(stages.find("faults = bias"), 13, "faults = bias\ngates = detector.gate");
@@ -164,7 +164,7 @@ target = 0
 drift = 5
 threshold = 1
 )");
-  testing::TempDir out;
+  test::TempDir out;
   const MetricsSummary m = RunToFolder(*chain, out / "run", false, 1).metrics;
   // Gate: g+ = 5, 10, 5, 0 at k = 48..51: closed for k = 48..50, 3 s blind. The spike's window
   // means exceed 0.2 for k = 50..54; k = 50 is blind, so the alarm is on for k = 51..54.
@@ -172,7 +172,7 @@ threshold = 1
   EXPECT_EQ(m.false_alarms, 1);
   EXPECT_DOUBLE_EQ(m.alarm_time_fault_free_s, 4.0);
   EXPECT_DOUBLE_EQ(m.episodes.at(0).delay_s, 2.0);
-  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  const std::string events = test::ReadText(out / "run" / "events.csv");
   EXPECT_THAT(events, HasSubstr("48,48,gate_closed,decision,\n"));
   EXPECT_THAT(events, HasSubstr("51,51,gate_open,decision,\n"));
   EXPECT_THAT(events, HasSubstr("51,51,alarm_on,test.limits,\n"));
@@ -181,7 +181,7 @@ threshold = 1
 }
 
 TEST(Chain, DelayedTapReadsTheValueThatManySamplesAgo) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, R"(
 [residual.lag]
@@ -191,7 +191,7 @@ estimate = u[-3]
 output = lag
 )");
   EXPECT_EQ(chain->warmup_samples(), 3);
-  testing::TempDir out;
+  test::TempDir out;
   const MetricsSummary m = RunToFolder(*chain, out / "run", false, 1).metrics;
   EXPECT_DOUBLE_EQ(m.warmup_s, 3.0);
   CsvReader traces(out / "run" / "traces.csv");
@@ -209,7 +209,7 @@ output = lag
 }
 
 TEST(Chain, StagesRunAfterTheWritersOfWhatTheyReadWhateverTheConfigOrder) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, R"(
 [residual.second]
@@ -230,9 +230,9 @@ output = first
 }
 
 std::string BuildError(const std::string& extra) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
-  return testing::ConfigErrorOf([&] { Build(dir, extra); });
+  return test::ConfigErrorOf([&] { Build(dir, extra); });
 }
 
 TEST(Chain, CycleIsRefused) {
@@ -284,39 +284,37 @@ TEST(Chain, ATestNamesSectionsOfTheRightRole) {
 }
 
 TEST(Chain, SameSeedGivesTheSameBytes) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, kLimits);
-  testing::TempDir out;
+  test::TempDir out;
   RunToFolder(*chain, out / "a", false, 7);
   RunToFolder(*chain, out / "b", false, 7);
-  EXPECT_EQ(testing::ReadText(out / "a" / "traces.csv"),
-            testing::ReadText(out / "b" / "traces.csv"));
-  EXPECT_EQ(testing::ReadText(out / "a" / "events.csv"),
-            testing::ReadText(out / "b" / "events.csv"));
+  EXPECT_EQ(test::ReadText(out / "a" / "traces.csv"), test::ReadText(out / "b" / "traces.csv"));
+  EXPECT_EQ(test::ReadText(out / "a" / "events.csv"), test::ReadText(out / "b" / "events.csv"));
 }
 
 TEST(Chain, RunFolderIsNeverOverwrittenSilently) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, kLimits);
-  testing::TempDir out;
+  test::TempDir out;
   RunToFolder(*chain, out / "run", false, 1);
-  testing::WriteText(out / "run" / "mine.txt", "keep");
+  test::WriteText(out / "run" / "mine.txt", "keep");
   EXPECT_THROW(RunToFolder(*chain, out / "run", false, 1), ConfigError);
-  EXPECT_EQ(testing::ReadText(out / "run" / "mine.txt"), "keep");
+  EXPECT_EQ(test::ReadText(out / "run" / "mine.txt"), "keep");
   RunToFolder(*chain, out / "run", true, 1);
   EXPECT_FALSE(fs::exists(out / "run" / "mine.txt"));
   EXPECT_TRUE(fs::exists(out / "run" / "summary.json"));
 }
 
 TEST(Chain, SummaryHoldsMetricsConfigPluginsAndSeed) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, kLimits);
-  testing::TempDir out;
+  test::TempDir out;
   RunToFolder(*chain, out / "run", false, 5);
-  const auto summary = nlohmann::json::parse(testing::ReadText(out / "run" / "summary.json"));
+  const auto summary = nlohmann::json::parse(test::ReadText(out / "run" / "summary.json"));
   for (const char* key : {"episodes", "false_alarms", "false_alarms_per_hour", "blind_time_s",
                           "samples", "seconds_per_sample", "config", "plugins", "seed"}) {
     EXPECT_TRUE(summary.contains(key)) << key;
@@ -334,7 +332,7 @@ TEST(Chain, SummaryHoldsMetricsConfigPluginsAndSeed) {
 }
 
 TEST(Chain, AnUntrainedModelWithoutFileTellsToTrain) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   static const PluginLoader loader = PluginLoader::BuiltIn();
   auto chain = Chain::Build(
@@ -349,7 +347,7 @@ TEST(Chain, AnUntrainedModelWithoutFileTellsToTrain) {
 }
 
 TEST(Chain, IsolationPicksTheMostSpecificSignature) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   // Two tests on the same residual; fault `bias` sets off both, fault `spike` only `wide`.
   auto chain = Build(dir, std::string(kLimits) + R"(
@@ -363,9 +361,9 @@ residual = r
 threshold = threshold.wide
 faults = bias spike
 )");
-  testing::TempDir out;
+  test::TempDir out;
   RunToFolder(*chain, out / "run", false, 1);
-  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  const std::string events = test::ReadText(out / "run" / "events.csv");
   // Spike (means 0.39 for k = 50..54): both tests alarm: only `bias` has both -> bias.
   // Fault: limits alarms at 102 (0.27 > 0.2) alone -> bias (the only class with `limits`);
   // wide joins at 103 (0.36 > 0.3) -> still bias.

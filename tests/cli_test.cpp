@@ -56,8 +56,8 @@ TEST(Cli, BadUsageExitsTwo) {
 }
 
 TEST(Cli, BadConfigExitsTwoAndNamesTheFile) {
-  testing::TempDir dir;
-  testing::WriteText(dir / "bad.ini", "[plant]\nplugin = csv_replay\nfile\n");
+  test::TempDir dir;
+  test::WriteText(dir / "bad.ini", "[plant]\nplugin = csv_replay\nfile\n");
   const Result r = Fdi("check " + (dir / "bad.ini").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output,
@@ -68,11 +68,11 @@ TEST(Cli, BadConfigExitsTwoAndNamesTheFile) {
 }
 
 TEST(Cli, FailureWhileRunningExitsOne) {
-  testing::TempDir dir;
-  testing::WriteText(dir / "data.csv", "t,u\n0,1\n1,2\n2,3\n3,4\n4,5\n");
-  testing::WriteText(dir / "boom.ini",
-                     "[plant]\nplugin = csv_replay\nfile = data.csv\n"
-                     "[residual.boom]\nplugin = thrower\ninput = u\nat = 2\n");
+  test::TempDir dir;
+  test::WriteText(dir / "data.csv", "t,u\n0,1\n1,2\n2,3\n3,4\n4,5\n");
+  test::WriteText(dir / "boom.ini",
+                  "[plant]\nplugin = csv_replay\nfile = data.csv\n"
+                  "[residual.boom]\nplugin = thrower\ninput = u\nat = 2\n");
   const Result r = Fdi("run " + (dir / "boom.ini").string() + " -o " + (dir / "run").string() +
                        " --plugin-path " + FDI_TEST_PLUGIN_DIR);
   EXPECT_EQ(r.status, 1);
@@ -102,7 +102,7 @@ TEST(Cli, PluginsNamePrintsParametersWithDefaultsUnitsAndHelp) {
 }
 
 TEST(Cli, TrainRunAndSetOnTheShippedExample) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string example = std::string(FDI_SOURCE_DIR) + "/examples/synthetic/chain.ini";
   const std::string model = "--set model.y.file=" + (dir / "model.json").string();
   const Result train = Fdi("train " + example + " " + model);
@@ -147,15 +147,15 @@ std::string WithoutTimes(const std::string& csv) {
 }
 
 TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string example = std::string(FDI_SOURCE_DIR) + "/examples/synthetic/chain.ini";
-  testing::WriteText(dir / "c.ini",
-                     "[campaign]\nname = synth\n[scenarios]\nseeds = 1-5\n"
-                     "[chain.limits]\nconfig = " +
-                         example +
-                         "\nsweep = threshold.y.k\nvalues = 3 5 8\n"
-                         "[chain.wide]\nconfig = " +
-                         example + "\nset = threshold.y.k=1e6\n");
+  test::WriteText(dir / "c.ini",
+                  "[campaign]\nname = synth\n[scenarios]\nseeds = 1-5\n"
+                  "[chain.limits]\nconfig = " +
+                      example +
+                      "\nsweep = threshold.y.k\nvalues = 3 5 8\n"
+                      "[chain.wide]\nconfig = " +
+                      example + "\nset = threshold.y.k=1e6\n");
   const std::string campaign = (dir / "c.ini").string();
   const Result whole = Fdi("bench " + campaign + " -j 2 -o " + (dir / "whole").string());
   ASSERT_EQ(whole.status, 0) << whole.output;
@@ -178,10 +178,9 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
   const Result merged = Fdi("bench merge " + (dir / "s2.json").string() + " " +
                             (dir / "s1.json").string() + " -o " + (dir / "merged").string());
   ASSERT_EQ(merged.status, 0) << merged.output;
-  EXPECT_EQ(WithoutTimes(testing::ReadText(dir / "merged/bench.csv")),
-            WithoutTimes(testing::ReadText(dir / "whole/bench.csv")));
-  EXPECT_EQ(testing::ReadText(dir / "merged/curve.csv"),
-            testing::ReadText(dir / "whole/curve.csv"));
+  EXPECT_EQ(WithoutTimes(test::ReadText(dir / "merged/bench.csv")),
+            WithoutTimes(test::ReadText(dir / "whole/bench.csv")));
+  EXPECT_EQ(test::ReadText(dir / "merged/curve.csv"), test::ReadText(dir / "whole/curve.csv"));
 
   const Result missing =
       Fdi("bench merge " + (dir / "s1.json").string() + " -o " + (dir / "m2").string());
@@ -196,23 +195,23 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
 }
 
 TEST(Cli, SimulateWritesThePlantChannels) {
-  testing::TempDir dir;
-  testing::WriteText(dir / "data.csv", "t,u,fault_x\n0,1,0\n1,2,1\n");
-  testing::WriteText(dir / "sim.ini", "[plant]\nplugin = csv_replay\nfile = data.csv\n");
+  test::TempDir dir;
+  test::WriteText(dir / "data.csv", "t,u,fault_x\n0,1,0\n1,2,1\n");
+  test::WriteText(dir / "sim.ini", "[plant]\nplugin = csv_replay\nfile = data.csv\n");
   const Result r =
       Fdi("simulate " + (dir / "sim.ini").string() + " -o " + (dir / "out.csv").string());
   EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(testing::ReadText(dir / "out.csv"), "t,u,fault_x\n0,1,0\n1,2,1\n");
+  EXPECT_EQ(test::ReadText(dir / "out.csv"), "t,u,fault_x\n0,1,0\n1,2,1\n");
 }
 
 TEST(Cli, SimulatesTheShipTestScenarioOfThePaper) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string csv = (dir / "run.csv").string();
   const Result r =
       Fdi("simulate " + std::string(FDI_SOURCE_DIR) + "/examples/ship/paper_test.ini -o " + csv);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("wrote 6900 samples"));
-  const std::string text = testing::ReadText(csv);
+  const std::string text = test::ReadText(csv);
   EXPECT_EQ(text.substr(0, text.find('\n')),
             "t,theta_m,n_m,U_m,Y_m,lever,theta_ref,n_ref,theta,n,Q_eng,Q_prop,T_prop,U,Y,"
             "fault_shaft_speed_high,fault_engine_gain");

@@ -20,7 +20,7 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
-using ::fdi::testing::ConfigErrorOf;
+using ::fdi::test::ConfigErrorOf;
 using ::testing::HasSubstr;
 
 PluginLoader TestLoader() {
@@ -37,8 +37,8 @@ bool Mapped(const std::string& library_file) {
 }
 
 // A chain over a small CSV: u and y, y = u.
-std::unique_ptr<Chain> BuildChain(const testing::TempDir& dir, const std::string& stages) {
-  testing::WriteText(dir / "data.csv", "t,u,y\n0,1,1\n1,2,2\n2,3,3\n3,4,4\n4,5,5\n5,6,6\n");
+std::unique_ptr<Chain> BuildChain(const test::TempDir& dir, const std::string& stages) {
+  test::WriteText(dir / "data.csv", "t,u,y\n0,1,1\n1,2,2\n2,3,3\n3,4,4\n4,5,5\n5,6,6\n");
   const std::string text = "[plant]\nplugin = csv_replay\nfile = data.csv\n" + stages;
   return Chain::Build(Config::FromText(text, "chain.ini", dir.path()), TestLoader());
 }
@@ -78,7 +78,7 @@ TEST(Loader, LibraryWithoutInfoSymbolIsNotAPlugin) {
 }
 
 TEST(Loader, WrongRoleForSectionSaysWhatWasExpected) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string message = ConfigErrorOf(
       [&] { BuildChain(dir, "[threshold.t]\nplugin = linear\ninputs = u\ntarget = y\n"); });
   EXPECT_THAT(message, HasSubstr("chain.ini:4: [threshold.t]"));
@@ -104,7 +104,7 @@ TEST(Loader, LibraryMustRegisterItsOwnName) {
 }
 
 TEST(Loader, UnknownParameterSuggestsTheNearestKey) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string message = ConfigErrorOf([&] {
     BuildChain(dir,
                "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
@@ -115,7 +115,7 @@ TEST(Loader, UnknownParameterSuggestsTheNearestKey) {
 }
 
 TEST(Loader, BadParameterValueNamesKeyValueAndExpectation) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string message = ConfigErrorOf([&] {
     BuildChain(dir,
                "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\n"
@@ -126,7 +126,7 @@ TEST(Loader, BadParameterValueNamesKeyValueAndExpectation) {
 }
 
 TEST(Loader, ExceptionInsideAStageNamesStagePluginAndSample) {
-  testing::TempDir dir;
+  test::TempDir dir;
   auto chain = BuildChain(dir, "[residual.boom]\nplugin = thrower\ninput = u\nat = 3\n");
   try {
     chain->Run(1);
@@ -138,7 +138,7 @@ TEST(Loader, ExceptionInsideAStageNamesStagePluginAndSample) {
 }
 
 TEST(Loader, ExceptionInAConstructorNamesSectionAndPlugin) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string message = ConfigErrorOf([&] {
     BuildChain(dir, "[residual.boom]\nplugin = thrower\ninput = u\nin_constructor = true\n");
   });
@@ -171,7 +171,7 @@ TEST(Loader, LibraryIsUnmappedAfterTheLastInstanceDies) {
 
 TEST(Loader, ChainKeepsLibrariesUntilItDies) {
   const std::string file = std::string(FDI_SHIPPED_PLUGIN_DIR) + "/libfdi_difference.so";
-  testing::TempDir dir;
+  test::TempDir dir;
   {
     auto chain = BuildChain(
         dir, "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\noutput = r\n");
@@ -182,7 +182,7 @@ TEST(Loader, ChainKeepsLibrariesUntilItDies) {
 }
 
 TEST(Loader, RefusesALibraryWritableByOthers) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const fs::path copy = dir / "libfdi_difference.so";
   fs::copy_file(std::string(FDI_SHIPPED_PLUGIN_DIR) + "/libfdi_difference.so", copy);
   ::chmod(copy.c_str(), 0777);
@@ -193,7 +193,7 @@ TEST(Loader, RefusesALibraryWritableByOthers) {
 }
 
 TEST(Loader, RefusesALibraryInAFolderWritableByOthers) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const fs::path copy = dir / "libfdi_difference.so";
   fs::copy_file(std::string(FDI_SHIPPED_PLUGIN_DIR) + "/libfdi_difference.so", copy);
   ::chmod(copy.c_str(), 0755);
@@ -205,7 +205,7 @@ TEST(Loader, RefusesALibraryInAFolderWritableByOthers) {
 }
 
 TEST(Loader, FirstDirectoryOnThePathWins) {
-  testing::TempDir dir;
+  test::TempDir dir;
   fs::copy_file(std::string(FDI_SHIPPED_PLUGIN_DIR) + "/libfdi_linear.so",
                 dir / "libfdi_linear.so");
   const PluginLoader loader({dir.path().string(), FDI_SHIPPED_PLUGIN_DIR}, false);

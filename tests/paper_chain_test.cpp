@@ -39,9 +39,9 @@ fault = engine_gain 2900 500 -0.20
 )";
 
 // paper.ini with the model file and the plant's scenario in `dir`, and one line of it replaced.
-std::string PaperConfig(const testing::TempDir& dir, const std::string& line = "",
+std::string PaperConfig(const test::TempDir& dir, const std::string& line = "",
                         const std::string& by = "") {
-  std::string text = testing::ReadText(kShip / "paper.ini");
+  std::string text = test::ReadText(kShip / "paper.ini");
   const auto replace = [&](const std::string& from, const std::string& to) {
     const auto at = text.find(from);
     if (at == std::string::npos) throw std::runtime_error("paper.ini has no '" + from + "'");
@@ -68,8 +68,8 @@ const EpisodeResult* Episode(const MetricsSummary& m, const std::string& fault) 
 
 // One test, so the network is trained once (training is most of the time under the sanitizers).
 TEST(PaperChain, DetectsTheGainFaultAndNothingElseWhereTheOtherBoundsFallShort) {
-  testing::TempDir dir;
-  testing::WriteText(dir / "short.ini", kShortScenario);
+  test::TempDir dir;
+  test::WriteText(dir / "short.ini", kShortScenario);
   {
     auto chain = Build(PaperConfig(dir));
     std::ostringstream log;

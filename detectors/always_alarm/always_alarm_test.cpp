@@ -8,25 +8,25 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::DetectorUnderTest;
+using ::fdi::test::DetectorUnderTest;
 
 const DetectorUnderTest kDetector{"always_alarm", "detector.a"};
 
 TEST(AlwaysAlarm, ReadsItsInputAndDeclaresOnlyActive) {
-  ::fdi::testing::ExpectReadsItsInputAndDeclaresOnlyActive(kDetector);
+  ::fdi::test::ExpectReadsItsInputAndDeclaresOnlyActive(kDetector);
 }
 
 TEST(AlwaysAlarm, IsAlwaysActive) {
   // Noise, a large step, extreme values and NaN: always active, and `active` is written as 1.
-  ::fdi::testing::ExpectAlwaysInState(kDetector, /*active=*/true, 51);
+  ::fdi::test::ExpectAlwaysInState(kDetector, /*active=*/true, 51);
 }
 
 TEST(AlwaysAlarm, HasNothingToCalibrate) {
-  ::fdi::testing::ExpectNothingToCalibrate(kDetector);
+  ::fdi::test::ExpectNothingToCalibrate(kDetector);
 }
 
 TEST(AlwaysAlarm, NeedsAnInputAndNoOtherKey) {
-  ::fdi::testing::ExpectNeedsAnInputAndNoOtherKey(kDetector);
+  ::fdi::test::ExpectNeedsAnInputAndNoOtherKey(kDetector);
 }
 
 }  // namespace

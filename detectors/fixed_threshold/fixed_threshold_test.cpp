@@ -19,11 +19,11 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::Gaussian;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::MeanStd;
-using ::fdi::testing::TwoPass;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::Gaussian;
+using ::fdi::test::MakeStage;
+using ::fdi::test::MeanStd;
+using ::fdi::test::TwoPass;
 using ::testing::HasSubstr;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();

@@ -18,14 +18,14 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::Calibrate;
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::DetectorUnderTest;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::FirstAlarmAfterStep;
-using ::fdi::testing::Gaussian;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::MeanStd;
+using ::fdi::test::Calibrate;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::DetectorUnderTest;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::FirstAlarmAfterStep;
+using ::fdi::test::Gaussian;
+using ::fdi::test::MakeStage;
+using ::fdi::test::MeanStd;
 using ::testing::HasSubstr;
 
 const DetectorUnderTest kGlr{"glr", "detector.g"};
@@ -41,7 +41,7 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  const ::fdi::test::DetectorStep s = ::fdi::test::UpdateOne(d, x);
   return {s.active, s.out[0], s.out[1]};
 }
 
@@ -72,7 +72,7 @@ double BruteForceG(const std::vector<double>& x, std::size_t begin, std::size_t 
 
 // In-control stretches of 300 samples and shifted ones both ways.
 std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::uint64_t seed) {
-  return ::fdi::testing::ShiftedNoise(n, mu0, sigma, seed, 300, 0.8, -0.6);
+  return ::fdi::test::ShiftedNoise(n, mu0, sigma, seed, 300, 0.8, -0.6);
 }
 
 TEST(Glr, DeclaresActiveAndG) {
@@ -160,13 +160,13 @@ TEST(Glr, WithoutRestartStaysActiveOnASustainedStep) {
   // d = 1.1, sigma = 1: g = 0.605 j > 10 first at j = 17, and g only grows up to W = 100.
   const auto d = MakeGlr("target = 0\nsigma = 1\nthreshold = 10\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.1), 17);
-  ::fdi::testing::ExpectActiveOnSamples(*d, 1.1, 18, 300);
+  ::fdi::test::ExpectActiveOnSamples(*d, 1.1, 18, 300);
 }
 
 TEST(Glr, RestartGivesOneActiveSampleEverySeventeenOnASustainedStep) {
   // After each alarm the window empties, so g = 0.605 j counts again from the next sample.
   const auto d = MakeGlr("target = 0\nsigma = 1\nthreshold = 10\nrestart = true\n");
-  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.1, 17);
+  ::fdi::test::ExpectOneActiveSampleEvery(*d, 1.1, 17);
 }
 
 TEST(Glr, NoisyStepsAreDetectedShortlyAfterTheChange) {
@@ -176,7 +176,7 @@ TEST(Glr, NoisyStepsAreDetectedShortlyAfterTheChange) {
   // the change time at the step alone gives S_40^2 / 80 > 20 unless S_40 ~ N(80, 40) falls below
   // 40, 6.3 standard deviations down. The first alarm must be the brute force's, at or after the
   // change and within 40 samples of it.
-  ::fdi::testing::ExpectNoisyStepsDetectedWithin40Samples(
+  ::fdi::test::ExpectNoisyStepsDetectedWithin40Samples(
       kGlr, "target = 0\nsigma = 1\nthreshold = 20\n", 43, 44, [] {
         return [](const std::vector<double>& x, std::size_t k) {
           return BruteForceG(x, 0, k, 100, 0.0, 1.0) > 20.0;
@@ -237,9 +237,9 @@ TEST(Glr, CalibrationRecoversMu0AndSigma) {
   EXPECT_FALSE(d->needs_calibration());
 
   const nlohmann::json c = d->calibration();
-  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
+  const MeanStd expected = ::fdi::test::ExpectCalibratedOnTwoPass(c, x);
   EXPECT_NEAR(c.at("stddev").get<double>(), expected.std, 1e-12);
-  ::fdi::testing::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
+  ::fdi::test::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
 
   // One sample 3 sigma above the mean: g = 3^2 / 2.
   EXPECT_NEAR(Update(*d, expected.mean + 3.0 * expected.std).g, 4.5, 1e-12);
@@ -279,11 +279,11 @@ TEST(Glr, SigmaAloneCalibratesMu0Only) {
 }
 
 TEST(Glr, TargetAndSigmaNeedNoCalibration) {
-  ::fdi::testing::ExpectNoCalibration(kGlr, "target = 1\nsigma = 2\n");
+  ::fdi::test::ExpectNoCalibration(kGlr, "target = 1\nsigma = 2\n");
 }
 
 TEST(Glr, FewerThanTwoCalibrationSamplesIsAnError) {
-  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kGlr);
+  ::fdi::test::ExpectFewerThanTwoCalibrationSamplesRejected(kGlr);
 }
 
 TEST(Glr, ConstantCalibrationDataWithoutSigmaIsAnError) {

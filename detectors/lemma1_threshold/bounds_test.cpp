@@ -230,7 +230,7 @@ Derivatives DerivativeBounds(const NetworkView& net, int channel) {
 // nearest sample at most h / 2 away); an extremum at an end is sampled exactly.
 Sampled SampleAlong(const NetworkView& net, const std::vector<double>& x, int channel, double delta,
                     int n) {
-  const testing::HandSamples samples = testing::HandSampleAlong(net, 0, x, channel, delta, n);
+  const test::HandSamples samples = test::HandSampleAlong(net, 0, x, channel, delta, n);
   Sampled s;
   s.points = n;
   s.min = samples.min;
@@ -265,7 +265,7 @@ TEST(Bounder, EvaluateMatchesAnIndependentForwardPass) {
     const int output = f.Int(0, outputs - 1);
     Bounder b(net, output, {f.Int(0, net.input_size() - 1)});
     const std::vector<double> x = f.Input(net);
-    EXPECT_NEAR(b.Evaluate(x.data()), testing::HandForward(net, output, x), Slack(net, output))
+    EXPECT_NEAR(b.Evaluate(x.data()), test::HandForward(net, output, x), Slack(net, output))
         << "network " << n;
   }
 }
@@ -301,7 +301,7 @@ TEST(Bounder, BoxEqualsVerticesOnRandomNetworks) {
     const Range vertices = b.Vertices(x.data(), radius.data());
     ASSERT_NEAR(box.lo, vertices.lo, 1e-12) << "network " << n << ", q = " << q;
     ASSERT_NEAR(box.hi, vertices.hi, 1e-12) << "network " << n << ", q = " << q;
-    const auto hand = testing::HandLemma1Vertices(net, 0, x, channel, radius);
+    const auto hand = test::HandLemma1Vertices(net, 0, x, channel, radius);
     ASSERT_NEAR(box.lo, hand.lo, Slack(net, 0)) << "network " << n;
     ASSERT_NEAR(box.hi, hand.hi, Slack(net, 0)) << "network " << n;
     worst = std::max({worst, std::abs(box.lo - vertices.lo), std::abs(box.hi - vertices.hi)});
@@ -326,7 +326,7 @@ TEST(Bounder, BoxEqualsVerticesForSeveralChannels) {
     const Range vertices = b.Vertices(x.data(), radius.data());
     ASSERT_NEAR(box.lo, vertices.lo, 1e-12) << "network " << n;
     ASSERT_NEAR(box.hi, vertices.hi, 1e-12) << "network " << n;
-    const auto hand = testing::HandLemma1Vertices(net, 0, x, channels, radius);
+    const auto hand = test::HandLemma1Vertices(net, 0, x, channels, radius);
     ASSERT_NEAR(vertices.lo, hand.lo, Slack(net, 0)) << "network " << n;
     ASSERT_NEAR(vertices.hi, hand.hi, Slack(net, 0)) << "network " << n;
   }
@@ -340,11 +340,11 @@ TEST(Bounder, BoundsTheOutputAskedFor) {
   const std::vector<double> radius = f.Radius(net, {1}, 0.5, 0.5);
   for (int output = 0; output < 2; ++output) {
     Bounder b(net, output, {1});
-    const auto hand = testing::HandLemma1Vertices(net, output, x, {1}, radius);
+    const auto hand = test::HandLemma1Vertices(net, output, x, {1}, radius);
     const Range box = b.Box(x.data(), radius.data());
     EXPECT_NEAR(box.lo, hand.lo, Slack(net, output));
     EXPECT_NEAR(box.hi, hand.hi, Slack(net, output));
-    EXPECT_NEAR(b.Evaluate(x.data()), testing::HandForward(net, output, x), Slack(net, output));
+    EXPECT_NEAR(b.Evaluate(x.data()), test::HandForward(net, output, x), Slack(net, output));
   }
 }
 
@@ -354,7 +354,7 @@ TEST(Bounder, ZeroRadiusGivesThePoint) {
   Bounder b(net, 0, {0});
   const std::vector<double> x = f.Input(net);
   const double zero = 0.0;
-  const double y = testing::HandForward(net, 0, x);
+  const double y = test::HandForward(net, 0, x);
   for (const Range r :
        {b.Box(x.data(), &zero), b.Vertices(x.data(), &zero), b.Exact(x.data(), &zero, 1e-9)}) {
     EXPECT_NEAR(r.lo, y, Slack(net, 0));
@@ -518,7 +518,7 @@ void ExpectContained(const NetworkView& net, const std::vector<double>& x,
   int outside = 0;
   for (int k = 0; k < count; ++k) {
     const std::vector<double> d = f.Perturbation(radius);
-    const double y = testing::HandForward(net, 0, Perturbed(x, channels, d));
+    const double y = test::HandForward(net, 0, Perturbed(x, channels, d));
     for (const auto& [name, r] : ranges) {
       if (!(y >= r.lo - slack && y <= r.hi + slack)) {
         if (++outside <= 3) {

@@ -27,11 +27,11 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
 using ::testing::HasSubstr;
-using Interval = ::fdi::testing::HandRange;
+using Interval = ::fdi::test::HandRange;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr char kModel[] = "model.speed";
@@ -195,7 +195,7 @@ Sampled SampleAlong(const NetworkView& net, int output, const std::vector<double
   const double h_wanted = std::sqrt(8.0 * 1e-8 / std::max(curvature, 1e-300));
   const int n = static_cast<int>(std::clamp(std::ceil(2.0 * delta / h_wanted) + 1.0, 20001.0, 1e6));
   const double h = 2.0 * delta / (n - 1);
-  const testing::HandSamples samples = testing::HandSampleAlong(net, output, x, c, delta, n);
+  const test::HandSamples samples = test::HandSampleAlong(net, output, x, c, delta, n);
   Sampled s;
   s.error = std::min(lipschitz * h / 2.0, curvature * h * h / 8.0);
   s.min = samples.min;
@@ -225,8 +225,8 @@ void ExpectBoxLimits(const std::vector<Step>& steps,
                           ? relative * std::abs(mean[static_cast<std::size_t>(channels[c])])
                           : absolute[c]);
     }
-    const double y = testing::HandForward(net, output, mean);
-    const Interval box = testing::HandLemma1Vertices(net, output, mean, channels, delta);
+    const double y = test::HandForward(net, output, mean);
+    const Interval box = test::HandLemma1Vertices(net, output, mean, channels, delta);
     EXPECT_NEAR(steps[k].lo, box.lo - y - margin, kClose) << "sample " << count;
     EXPECT_NEAR(steps[k].hi, box.hi - y + margin, kClose) << "sample " << count;
   }
@@ -328,7 +328,7 @@ TEST(Lemma1Threshold, ExactLimitsMatchDenseSampling) {
       ++evaluations;
       const std::vector<double> mean = WindowMean(samples, count, 5);
       const double delta = 0.1 * std::abs(mean[1]);
-      const double y = testing::HandForward(net, 0, mean);
+      const double y = test::HandForward(net, 0, mean);
       const Sampled range = SampleAlong(net, 0, mean, 1, delta);
       ASSERT_TRUE(range.interior) << "the test network is meant to be non-monotone along Y_m";
       const std::string where =
@@ -337,7 +337,7 @@ TEST(Lemma1Threshold, ExactLimitsMatchDenseSampling) {
       EXPECT_GE(s.lo, range.min - y - tolerance - range.error - kClose) << where;
       EXPECT_GE(s.hi, range.max - y - kClose) << where;
       EXPECT_LE(s.hi, range.max - y + tolerance + range.error + kClose) << where;
-      const Interval box = testing::HandLemma1Vertices(net, 0, mean, {1}, {delta});
+      const Interval box = test::HandLemma1Vertices(net, 0, mean, {1}, {delta});
       EXPECT_GT(s.lo - (box.lo - y) + (box.hi - y) - s.hi, 0.1) << where << ": box is not wider";
     }
     EXPECT_EQ(evaluations, 3);
@@ -401,13 +401,13 @@ TEST(Lemma1Threshold, DeepNetworkWithBoxAndExact) {
     ASSERT_TRUE(b.evaluated && e.evaluated);
     const std::vector<double> mean = WindowMean(samples, 5, 5);
     const double delta = 0.1 * std::abs(mean[1]);
-    const double y = testing::HandForward(net, 0, mean);
+    const double y = test::HandForward(net, 0, mean);
     double lo = kInf, hi = -kInf;
     std::vector<double> p = mean;
     for (int k = 0; k <= 20000; ++k) {
       p[1] = mean[1] - delta + 2.0 * delta * k / 20000;
-      lo = std::min(lo, testing::HandForward(net, 0, p) - y);
-      hi = std::max(hi, testing::HandForward(net, 0, p) - y);
+      lo = std::min(lo, test::HandForward(net, 0, p) - y);
+      hi = std::max(hi, test::HandForward(net, 0, p) - y);
     }
     EXPECT_LE(b.lo, e.lo + 1e-12);
     EXPECT_GE(b.hi, e.hi - 1e-12);
@@ -456,7 +456,7 @@ TEST(Lemma1Threshold, MarginSigmaCalibratesOnTheObservedResidual) {
   EXPECT_FALSE(t->needs_calibration());
   std::vector<double> kept(first.begin() + 5, first.end());
   kept.insert(kept.end(), second.begin() + 5, second.end());
-  const double sigma = testing::TwoPass(kept).std;
+  const double sigma = test::TwoPass(kept).std;
   const nlohmann::json c = t->calibration();
   EXPECT_EQ(c.at("samples").get<std::int64_t>(), static_cast<std::int64_t>(kept.size()));
   EXPECT_NEAR(c.at("residual_sigma").get<double>(), sigma, 1e-12);

@@ -8,25 +8,25 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::DetectorUnderTest;
+using ::fdi::test::DetectorUnderTest;
 
 const DetectorUnderTest kDetector{"never_alarm", "detector.n"};
 
 TEST(NeverAlarm, ReadsItsInputAndDeclaresOnlyActive) {
-  ::fdi::testing::ExpectReadsItsInputAndDeclaresOnlyActive(kDetector);
+  ::fdi::test::ExpectReadsItsInputAndDeclaresOnlyActive(kDetector);
 }
 
 TEST(NeverAlarm, IsNeverActive) {
   // Noise, a large step, extreme values and NaN: never active, and `active` is written as 0.
-  ::fdi::testing::ExpectAlwaysInState(kDetector, /*active=*/false, 51);
+  ::fdi::test::ExpectAlwaysInState(kDetector, /*active=*/false, 51);
 }
 
 TEST(NeverAlarm, HasNothingToCalibrate) {
-  ::fdi::testing::ExpectNothingToCalibrate(kDetector);
+  ::fdi::test::ExpectNothingToCalibrate(kDetector);
 }
 
 TEST(NeverAlarm, NeedsAnInputAndNoOtherKey) {
-  ::fdi::testing::ExpectNeedsAnInputAndNoOtherKey(kDetector);
+  ::fdi::test::ExpectNeedsAnInputAndNoOtherKey(kDetector);
 }
 
 }  // namespace

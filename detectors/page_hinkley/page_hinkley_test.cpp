@@ -17,14 +17,14 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::Calibrate;
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::DetectorUnderTest;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::FirstAlarmAfterStep;
-using ::fdi::testing::Gaussian;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::MeanStd;
+using ::fdi::test::Calibrate;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::DetectorUnderTest;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::FirstAlarmAfterStep;
+using ::fdi::test::Gaussian;
+using ::fdi::test::MakeStage;
+using ::fdi::test::MeanStd;
 using ::testing::HasSubstr;
 
 const DetectorUnderTest kPh{"page_hinkley", "detector.p"};
@@ -41,7 +41,7 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  const ::fdi::test::DetectorStep s = ::fdi::test::UpdateOne(d, x);
   return {s.active, s.out[0], s.out[1], s.out[2]};
 }
 
@@ -84,7 +84,7 @@ struct Cusum {
 // In-control stretches of 500 samples and shifted ones both ways, so that both statistics rise
 // and fall.
 std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::uint64_t seed) {
-  return ::fdi::testing::ShiftedNoise(n, mu0, sigma, seed, 500, 1.2, -0.9);
+  return ::fdi::test::ShiftedNoise(n, mu0, sigma, seed, 500, 1.2, -0.9);
 }
 
 TEST(PageHinkley, DeclaresActiveAndBothStatistics) {
@@ -235,14 +235,14 @@ TEST(PageHinkley, StepNoLargerThanDeltaIsNeverDetected) {
 TEST(PageHinkley, WithoutRestartStaysActiveOnASustainedStep) {
   const auto d = MakePh("target = 0\ndelta = 0.5\nthreshold = 5\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
-  ::fdi::testing::ExpectActiveOnSamples(*d, 1.3, 8, 100);
+  ::fdi::test::ExpectActiveOnSamples(*d, 1.3, 8, 100);
 }
 
 TEST(PageHinkley, RestartGivesOneActiveSampleEveryEightOnASustainedStep) {
   // After each alarm the test starts over with no samples, so the first sample gives 0 again and
   // a sustained step of 1.3 (0.8 a sample over delta) alarms at 0.8 (j - 1) > 5, j = 8, 16, ...
   const auto d = MakePh("target = 0\ndelta = 0.5\nthreshold = 5\nrestart = true\n");
-  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.3, 8);
+  ::fdi::test::ExpectOneActiveSampleEvery(*d, 1.3, 8);
 }
 
 TEST(PageHinkley, NoisyStepsAreDetectedShortlyAfterTheChange) {
@@ -253,7 +253,7 @@ TEST(PageHinkley, NoisyStepsAreDetectedShortlyAfterTheChange) {
   // gains 1.5 a sample on average (from ph >= 0): 40 samples give 60 +- 6.3, 7 standard
   // deviations above lambda. The first alarm must be the definition's, at or after the change
   // and within 40 samples of it.
-  ::fdi::testing::ExpectNoisyStepsDetectedWithin40Samples(
+  ::fdi::test::ExpectNoisyStepsDetectedWithin40Samples(
       kPh, "target = 0\ndelta = 0.5\nthreshold = 15\n", 35, 36, [] {
         return [ref = DefinitionPh{0.0, 0.5, 15.0, {}, {}}](
                    const std::vector<double>& x, std::size_t k) mutable { return ref.Step(x[k]); };
@@ -279,8 +279,8 @@ TEST(PageHinkley, CalibrationRecoversMu0AndSigma) {
   EXPECT_FALSE(d->needs_calibration());
 
   const nlohmann::json c = d->calibration();
-  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
-  ::fdi::testing::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
+  const MeanStd expected = ::fdi::test::ExpectCalibratedOnTwoPass(c, x);
+  ::fdi::test::ExpectWithinFourStandardErrors(c, 2.0, 0.5, n);
   EXPECT_NEAR(c.at("delta").get<double>(), expected.std, 1e-12);
   EXPECT_NEAR(c.at("threshold").get<double>(), 10.0 * expected.std, 1e-11);
 
@@ -315,11 +315,11 @@ TEST(PageHinkley, TargetWithSigmaScaleCalibratesSigmaOnly) {
 }
 
 TEST(PageHinkley, FixedTargetInAbsoluteUnitsNeedsNoCalibration) {
-  ::fdi::testing::ExpectNoCalibration(kPh, "target = 1\n");
+  ::fdi::test::ExpectNoCalibration(kPh, "target = 1\n");
 }
 
 TEST(PageHinkley, FewerThanTwoCalibrationSamplesIsAnError) {
-  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kPh);
+  ::fdi::test::ExpectFewerThanTwoCalibrationSamplesRejected(kPh);
 }
 
 TEST(PageHinkley, ConstantCalibrationDataWithSigmaScaleIsAnError) {

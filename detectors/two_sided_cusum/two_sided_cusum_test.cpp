@@ -17,11 +17,11 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::Calibrate;
-using ::fdi::testing::DetectorUnderTest;
-using ::fdi::testing::FirstAlarmAfterStep;
-using ::fdi::testing::Gaussian;
-using ::fdi::testing::MeanStd;
+using ::fdi::test::Calibrate;
+using ::fdi::test::DetectorUnderTest;
+using ::fdi::test::FirstAlarmAfterStep;
+using ::fdi::test::Gaussian;
+using ::fdi::test::MeanStd;
 using ::testing::HasSubstr;
 
 const DetectorUnderTest kCusum{"two_sided_cusum", "detector.c"};
@@ -38,7 +38,7 @@ struct Out {
 };
 
 Out Update(ChangeDetector& d, double x) {
-  const ::fdi::testing::DetectorStep s = ::fdi::testing::UpdateOne(d, x);
+  const ::fdi::test::DetectorStep s = ::fdi::test::UpdateOne(d, x);
   return {s.active, s.out[0], s.out[1], s.out[2]};
 }
 
@@ -140,14 +140,14 @@ TEST(TwoSidedCusum, StepSmallerThanTheDriftIsNeverDetected) {
 TEST(TwoSidedCusum, WithoutRestartStaysActiveOnASustainedStep) {
   const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\n");
   ASSERT_EQ(FirstAlarmAfterStep(*d, 0.0, 1.3), 7);
-  ::fdi::testing::ExpectActiveOnSamples(*d, 1.3, 8, 100);
+  ::fdi::test::ExpectActiveOnSamples(*d, 1.3, 8, 100);
 }
 
 TEST(TwoSidedCusum, RestartGivesOneActiveSamplePerDetection) {
   // After each alarm both sums restart at 0, so a sustained step of 1.3 (0.8 per sample over
   // nu = 0.5) alarms every 7 samples, one sample each time.
   const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\nrestart = true\n");
-  ::fdi::testing::ExpectOneActiveSampleEvery(*d, 1.3, 7);
+  ::fdi::test::ExpectOneActiveSampleEvery(*d, 1.3, 7);
 }
 
 TEST(TwoSidedCusum, ResetClearsTheSums) {
@@ -167,7 +167,7 @@ TEST(TwoSidedCusum, CalibrationSetsMu0AndSigmaUnits) {
   EXPECT_FALSE(d->needs_calibration());
 
   const nlohmann::json c = d->calibration();
-  const MeanStd expected = ::fdi::testing::ExpectCalibratedOnTwoPass(c, x);
+  const MeanStd expected = ::fdi::test::ExpectCalibratedOnTwoPass(c, x);
   const double mean = expected.mean;
   const double sigma = expected.std;
   EXPECT_NEAR(c.at("drift").get<double>(), sigma, 1e-12);
@@ -202,11 +202,11 @@ TEST(TwoSidedCusum, TargetWithSigmaScaleCalibratesSigmaOnly) {
 }
 
 TEST(TwoSidedCusum, FixedTargetInAbsoluteUnitsNeedsNoCalibration) {
-  ::fdi::testing::ExpectNoCalibration(kCusum, "target = 1\n");
+  ::fdi::test::ExpectNoCalibration(kCusum, "target = 1\n");
 }
 
 TEST(TwoSidedCusum, FewerThanTwoCalibrationSamplesIsAnError) {
-  ::fdi::testing::ExpectFewerThanTwoCalibrationSamplesRejected(kCusum);
+  ::fdi::test::ExpectFewerThanTwoCalibrationSamplesRejected(kCusum);
 }
 
 TEST(TwoSidedCusum, ResetKeepsTheCalibration) {

@@ -19,9 +19,9 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::Not;

@@ -19,8 +19,8 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ReadText;
-using ::fdi::testing::TempDir;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
 using ::testing::HasSubstr;
 
 constexpr std::size_t kBufferSize = std::size_t{1} << 20;  // CsvReader's buffer.

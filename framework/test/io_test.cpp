@@ -17,9 +17,9 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
-using ::fdi::testing::ReadText;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 

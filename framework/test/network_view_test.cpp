@@ -18,8 +18,8 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::HandActivate;
-using ::fdi::testing::HandEvaluate;
+using ::fdi::test::HandActivate;
+using ::fdi::test::HandEvaluate;
 using ::testing::HasSubstr;
 
 constexpr Activation kActivations[] = {Activation::kIdentity, Activation::kTanh,

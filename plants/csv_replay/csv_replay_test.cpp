@@ -16,10 +16,10 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
 
 // A plant section replaying `file` with extra `key = value` lines.

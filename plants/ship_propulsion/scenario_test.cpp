@@ -22,7 +22,7 @@
 namespace fdi::ship {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
+using ::fdi::test::ConfigErrorOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -80,7 +80,7 @@ TEST(Scenario, ReadsTheExampleFilesShippedWithTheProject) {
     const auto path = here / ".." / ".." / "examples" / "ship" / file;
     SCOPED_TRACE(path.string());
     ASSERT_TRUE(std::filesystem::exists(path));
-    const Scenario s = ParseScenario(::fdi::testing::ReadText(path), path.string());
+    const Scenario s = ParseScenario(::fdi::test::ReadText(path), path.string());
     EXPECT_GT(s.duration, 0.0);
   }
 }
@@ -668,7 +668,7 @@ TEST(Scenario, ReadsTheMonteCarloExampleOfTheBench) {
   const auto path = std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "examples" /
                     "bench" / "ship_random.ini";
   ASSERT_TRUE(std::filesystem::exists(path)) << path;
-  const Scenario s = ParseScenario(::fdi::testing::ReadText(path), path.string());
+  const Scenario s = ParseScenario(::fdi::test::ReadText(path), path.string());
   EXPECT_EQ(s.duration, 3600.0);
   EXPECT_FALSE(s.separate);
   EXPECT_TRUE(s.lever.random);

@@ -26,12 +26,12 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::ReadText;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
 
 // All samples of one run, by channel name.
@@ -914,8 +914,7 @@ TEST(ShipPropulsion, FaultDrawsAreUncorrelatedWithTheStaircase) {
     change.push_back(static_cast<double>(first_change - lever.begin()));
     onset.push_back(static_cast<double>(first_on - flag.begin()));
   }
-  const ::fdi::testing::MeanStd a = ::fdi::testing::TwoPass(change),
-                                b = ::fdi::testing::TwoPass(onset);
+  const ::fdi::test::MeanStd a = ::fdi::test::TwoPass(change), b = ::fdi::test::TwoPass(onset);
   double covariance = 0.0;
   for (std::size_t i = 0; i < change.size(); ++i) {
     covariance += (change[i] - a.mean) * (onset[i] - b.mean);

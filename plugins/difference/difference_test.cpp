@@ -20,8 +20,8 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::MakeStage;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::MakeStage;
 using ::testing::HasSubstr;
 
 Instance<ResidualGenerator> MakeDifference(int window) {

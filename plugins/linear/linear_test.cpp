@@ -22,11 +22,11 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::ReadText;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
 
 constexpr Eigen::Index kInputs = 3;

@@ -23,12 +23,12 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
-using ::fdi::testing::ReadText;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
 
 constexpr double kNoiseStd = 0.05;

@@ -23,9 +23,9 @@
 namespace fdi::mlp {
 namespace {
 
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::TempDir;
-using ::fdi::testing::WriteText;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 

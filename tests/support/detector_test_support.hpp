@@ -24,7 +24,7 @@
 #include "fdi/stage.hpp"
 #include "fdi_test_support.hpp"
 
-namespace fdi::testing {
+namespace fdi::test {
 
 /// Detector plugin `plugin` configured in section `section` (e.g. "detector.p") of a test INI.
 struct DetectorUnderTest {
@@ -232,4 +232,4 @@ inline void ExpectNeedsAnInputAndNoOtherKey(const DetectorUnderTest& t) {
               ::testing::HasSubstr("has no key 'inptu'; did you mean 'input'?"));
 }
 
-}  // namespace fdi::testing
+}  // namespace fdi::test

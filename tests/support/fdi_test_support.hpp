@@ -23,7 +23,7 @@
 #include "fdi/loader.hpp"
 #include "temp_dir.hpp"
 
-namespace fdi::testing {
+namespace fdi::test {
 
 inline void WriteText(const std::filesystem::path& file, const std::string& text) {
   std::ofstream out(file, std::ios::binary);
@@ -104,4 +104,4 @@ Instance<T> MakeStage(const std::string& text, const std::string& section,
   return Instance<T>(typed, std::move(deleter));
 }
 
-}  // namespace fdi::testing
+}  // namespace fdi::test

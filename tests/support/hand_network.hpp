@@ -12,7 +12,7 @@
 
 #include "fdi/network_view.hpp"
 
-namespace fdi::testing {
+namespace fdi::test {
 
 inline double HandActivate(Activation activation, double v) {
   switch (activation) {
@@ -132,4 +132,4 @@ inline HandSamples HandSampleAlong(const NetworkView& net, int output, const std
   return s;
 }
 
-}  // namespace fdi::testing
+}  // namespace fdi::test

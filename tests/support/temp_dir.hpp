@@ -10,7 +10,7 @@
 #include <string>
 #include <system_error>
 
-namespace fdi::testing {
+namespace fdi::test {
 
 class TempDir {
  public:
@@ -32,4 +32,4 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-}  // namespace fdi::testing
+}  // namespace fdi::test
