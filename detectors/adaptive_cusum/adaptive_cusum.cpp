@@ -156,24 +156,24 @@ class AdaptiveCusum final : public ChangeDetector {
     CheckValue(p, "mu1_sigma", mu1_sigma_ > 0.0, "a number > 0");
     const std::vector<std::string> names = p.GetList("channels");
     if (names.empty()) {
-      throw ConfigError(Who() + ": key 'channels' is empty; list the input channels to watch.");
+      throw ConfigError(who() + ": key 'channels' is empty; list the input channels to watch.");
     }
-    DeclareOutput(section() + ".g");
+    g_max_out_ = DeclareOutput(section() + ".g");
     for (const auto& name : names) {
       if (ChannelRef::Parse(name, "[" + section() + "]").delay != 0) {
-        throw ConfigError(Who() + ": key 'channels' = '" + Raw(p, "channels") +
+        throw ConfigError(who() + ": key 'channels' = '" + Raw(p, "channels") +
                           "' is not valid: channel '" + name +
                           "' carries a delay; list plain channel names.");
       }
-      DeclareInput(name);
-      DeclareOutput(section() + ".g." + name);
       Channel c;
       c.name = name;
+      c.in = DeclareInput(name);
+      c.g_out = DeclareOutput(section() + ".g." + name);
       c.window.assign(smooth_, 0.0);
       channels_.push_back(std::move(c));
     }
     if (p.Has("mu0") != p.Has("sigma")) {
-      throw ConfigError(Who() + ": set both mu0 and sigma (one value per channel each), or " +
+      throw ConfigError(who() + ": set both mu0 and sigma (one value per channel each), or " +
                         "neither to calibrate them; only " + (p.Has("mu0") ? "mu0" : "sigma") +
                         " is set.");
     }
@@ -185,13 +185,16 @@ class AdaptiveCusum final : public ChangeDetector {
         CheckValue(p, "sigma", std::isfinite(sigma[i]) && sigma[i] > 0.0, "numbers > 0");
         SetSteady(channels_[i], mu0[i], sigma[i]);
       }
-      calibrated_ = true;
+    } else {
+      CalibrateOnFaultFreeData();
     }
   }
 
  private:
   struct Channel {
     std::string name;
+    InputSlot in;
+    OutputSlot g_out;
     double mu0 = 0.0;
     double sigma = 0.0;
     double mu1 = 0.0;
@@ -207,8 +210,6 @@ class AdaptiveCusum final : public ChangeDetector {
     SteadyRate found;
   };
 
-  std::string Who() const { return "[" + section() + "] (plugin adaptive_cusum)"; }
-
   // The text a key was given as (its default when not set).
   static std::string Raw(const Params& p, const char* key) {
     const auto& values = p.values().at(key);
@@ -217,7 +218,7 @@ class AdaptiveCusum final : public ChangeDetector {
 
   void CheckValue(const Params& p, const char* key, bool ok, const char* expected) const {
     if (!ok) {
-      throw ConfigError(Who() + ": key '" + key + "' = '" + Raw(p, key) +
+      throw ConfigError(who() + ": key '" + key + "' = '" + Raw(p, key) +
                         "' is not valid: expected " + expected + ".");
     }
   }
@@ -226,7 +227,7 @@ class AdaptiveCusum final : public ChangeDetector {
   std::vector<double> Numbers(const Params& p, const char* key) const {
     const std::vector<std::string> words = p.GetList(key);
     if (words.size() != channels_.size()) {
-      throw ConfigError(Who() + ": key '" + key + "' = '" + Raw(p, key) + "' has " +
+      throw ConfigError(who() + ": key '" + key + "' = '" + Raw(p, key) + "' has " +
                         std::to_string(words.size()) + (words.size() == 1 ? " value" : " values") +
                         " for " + std::to_string(channels_.size()) +
                         (channels_.size() == 1 ? " channel" : " channels") +
@@ -236,7 +237,7 @@ class AdaptiveCusum final : public ChangeDetector {
     for (const auto& w : words) {
       const auto v = parse::Double(w);
       if (!v) {
-        throw ConfigError(Who() + ": key '" + key + "' = '" + Raw(p, key) + "' is not valid: '" +
+        throw ConfigError(who() + ": key '" + key + "' = '" + Raw(p, key) + "' is not valid: '" +
                           w + "' is not a number.");
       }
       numbers.push_back(*v);
@@ -280,7 +281,7 @@ class AdaptiveCusum final : public ChangeDetector {
     for (std::size_t i = 0; i < channels_.size(); ++i) {
       Channel& c = channels_[i];
       const double s =
-          LogLikelihoodRatio(std::abs(Rate(c, in[i])), c.mu0, c.mu1, c.inv_two_variance);
+          LogLikelihoodRatio(std::abs(Rate(c, in[c.in])), c.mu0, c.mu1, c.inv_two_variance);
       if (!c.transient) {
         c.g += s;  // (13); g_{k-1} is 0 with reset = paper
         if (c.g >= threshold_) {
@@ -296,53 +297,41 @@ class AdaptiveCusum final : public ChangeDetector {
           c.transient = false;
         }
       }
-      out[2 + i] = c.g;
+      out[c.g_out] = c.g;
       g_max = std::max(g_max, c.g);
       any = any || c.transient;
     }
-    out[1] = g_max;
+    out[g_max_out_] = g_max;
     return any;
   }
 
-  bool DoNeedsCalibration() const override { return !calibrated_; }
-
   void DoObserveCalibration(std::span<const double> in) override {
     FDI_DEMAND(inv_period_ > 0.0, "Prepare sets the sample period before calibration");
-    for (std::size_t i = 0; i < channels_.size(); ++i) {
-      Channel& c = channels_[i];
-      const double r = Rate(c, in[i]);
+    for (Channel& c : channels_) {
+      const double r = Rate(c, in[c.in]);
       // Only rates over a full window of samples of this source.
       if (c.seen > static_cast<std::int64_t>(smooth_)) c.observed.push_back(std::abs(r));
     }
   }
 
-  void DoFinishCalibration() override {
+  nlohmann::json DoFinishCalibration() override {
+    nlohmann::json result = nlohmann::json::object();
     for (auto& c : channels_) {
       c.found = EstimateSteadyRate(c.observed);
       if (c.found.used < 2) {
-        throw Error(Who() + ": calibration saw " + std::to_string(c.observed.size()) +
+        throw Error(who() + ": calibration saw " + std::to_string(c.observed.size()) +
                     (c.observed.size() == 1 ? " rate" : " rates") + " of channel '" + c.name +
                     "' on the fault-free data; it needs at least 2 (a source gives one a sample "
                     "after its first smooth = " +
                     std::to_string(smooth_) + " samples).");
       }
       if (!(c.found.sigma > 0.0)) {
-        throw Error(Who() + ": the rate of channel '" + c.name +
+        throw Error(who() + ": the rate of channel '" + c.name +
                     "' is constant on the fault-free data (sigma = 0); set mu0 and sigma.");
       }
       SetSteady(c, c.found.mu0, c.found.sigma);
       c.observed.clear();
       c.observed.shrink_to_fit();
-    }
-    calibrated_ = true;
-    from_calibration_ = true;
-    DoReset();
-  }
-
-  nlohmann::json DoCalibration() const override {
-    if (!from_calibration_) return {};
-    nlohmann::json result = nlohmann::json::object();
-    for (const auto& c : channels_) {
       result[c.name] = {{"samples", c.found.samples},
                         {"mu0", c.mu0},
                         {"sigma", c.sigma},
@@ -351,6 +340,7 @@ class AdaptiveCusum final : public ChangeDetector {
                         {"clip", c.found.clip},
                         {"passes", c.found.passes}};
     }
+    DoReset();
     return result;
   }
 
@@ -359,10 +349,9 @@ class AdaptiveCusum final : public ChangeDetector {
   double gamma_;
   double mu1_sigma_;
   bool paper_reset_;
+  OutputSlot g_max_out_;
   std::vector<Channel> channels_;
   double inv_period_ = 0.0;
-  bool calibrated_ = false;
-  bool from_calibration_ = false;
 };
 
 }  // namespace fdi::plugins

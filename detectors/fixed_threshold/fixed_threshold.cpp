@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "fdi/plugin.hpp"
 #include "fdi/running_stats.hpp"
@@ -25,66 +26,53 @@ class FixedThreshold final : public Threshold {
   explicit FixedThreshold(const Params& p) : Threshold(p) {
     const bool constant = p.Has("lo") || p.Has("hi");
     if (constant == p.Has("k")) {
-      throw ConfigError("[" + section() +
-                        "] (plugin fixed_threshold): set either constant limits (lo and/or hi) "
-                        "or k (k sigma of the fault-free residual), not " +
+      throw ConfigError(who() +
+                        ": set either constant limits (lo and/or hi) or k (k sigma of the "
+                        "fault-free residual), not " +
                         (constant ? "both." : "neither."));
     }
     if (constant) {
-      lo_ = p.Has("lo") ? p.GetDouble("lo") : -std::numeric_limits<double>::infinity();
-      hi_ = p.Has("hi") ? p.GetDouble("hi") : std::numeric_limits<double>::infinity();
-      if (!(lo_ <= hi_)) {
-        throw ConfigError("[" + section() + "] (plugin fixed_threshold): lo = " +
-                          parse::Format(lo_) + " exceeds hi = " + parse::Format(hi_) + ".");
+      limits_.lo = p.Has("lo") ? p.GetDouble("lo") : -std::numeric_limits<double>::infinity();
+      limits_.hi = p.Has("hi") ? p.GetDouble("hi") : std::numeric_limits<double>::infinity();
+      if (!(limits_.lo <= limits_.hi)) {
+        throw ConfigError(who() + ": lo = " + parse::Format(limits_.lo) +
+                          " exceeds hi = " + parse::Format(limits_.hi) + ".");
       }
-      calibrated_ = true;
     } else {
       if (!p.Has("residual")) {
-        throw ConfigError("[" + section() +
-                          "] (plugin fixed_threshold): k needs 'residual = CHANNEL', the residual "
-                          "whose fault-free sigma it scales.");
+        throw ConfigError(who() +
+                          ": k needs 'residual = CHANNEL', the residual whose fault-free sigma "
+                          "it scales.");
       }
       k_ = p.GetDouble("k");
-      DeclareInput(p.GetString("residual"));
+      residual_ = DeclareInput(p.GetString("residual"));
+      CalibrateOnFaultFreeData();
     }
   }
 
  private:
-  bool DoEvaluate(std::span<const double> /*in*/, std::span<double> out) override {
-    out[0] = lo_;
-    out[1] = hi_;
-    return true;
+  std::optional<Limits> DoEvaluate(std::span<const double> /*in*/,
+                                   std::span<double> /*out*/) override {
+    return limits_;
   }
 
   // The mean and standard deviation of the fault-free residual.
-  bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[0]); }
-  void DoFinishCalibration() override {
+  void DoObserveCalibration(std::span<const double> in) override { stats_.Add(in[residual_]); }
+  nlohmann::json DoFinishCalibration() override {
     if (stats_.count() < 2) {
-      throw Error("[" + section() + "] (plugin fixed_threshold): calibration saw " +
-                  std::to_string(stats_.count()) + " fault-free samples; it needs at least 2.");
+      throw Error(who() + ": calibration saw " + std::to_string(stats_.count()) +
+                  " fault-free samples; it needs at least 2.");
     }
-    sigma_ = stats_.stddev();
-    lo_ = stats_.mean() - k_ * sigma_;
-    hi_ = stats_.mean() + k_ * sigma_;
-    calibrated_ = true;
-  }
-  nlohmann::json DoCalibration() const override {
-    if (stats_.count() == 0) return {};
-    return {{"samples", stats_.count()},
-            {"mean", stats_.mean()},
-            {"sigma", sigma_},
-            {"k", k_},
-            {"lo", lo_},
-            {"hi", hi_}};
+    const double sigma = stats_.stddev();
+    limits_ = {stats_.mean() - k_ * sigma, stats_.mean() + k_ * sigma};
+    return {{"samples", stats_.count()}, {"mean", stats_.mean()}, {"sigma", sigma}, {"k", k_},
+            {"lo", limits_.lo},          {"hi", limits_.hi}};
   }
 
-  double lo_ = 0.0;
-  double hi_ = 0.0;
+  Limits limits_;
   double k_ = 0.0;
-  bool calibrated_ = false;
+  InputSlot residual_;
   RunningStats stats_;
-  double sigma_ = 0.0;
 };
 
 }  // namespace fdi::plugins

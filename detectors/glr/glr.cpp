@@ -17,8 +17,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstdint>
-#include <string>
 #include <vector>
 
 #include "../common/mean_change.hpp"
@@ -26,7 +24,7 @@
 
 namespace fdi::plugins {
 
-class Glr final : public ChangeDetector {
+class Glr final : public detail::MeanChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
     detail::DeclareInputAndTarget(s);
@@ -38,30 +36,26 @@ class Glr final : public ChangeDetector {
   }
 
   explicit Glr(const Params& p)
-      : ChangeDetector(p),
+      : MeanChangeDetector(p, /*sigma_units=*/false, "sigma"),
         window_(static_cast<std::size_t>(p.GetInt("window"))),
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
-        calib_(p),
+        g_out_(DeclareOutput(section() + ".g")),
         ring_(window_, 0.0),
         inv_n_(window_) {
-    DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".g");
     for (std::size_t n = 1; n <= window_; ++n) inv_n_[n - 1] = 1.0 / static_cast<double>(n);
-    if (p.Has("sigma")) {
-      sigma_ = p.GetDouble("sigma");
-      if (!(sigma_ > 0.0)) {
-        throw ConfigError(Who() + ": key 'sigma' = '" + p.values().at("sigma").front() +
-                          "' is not valid: expected a number > 0.");
-      }
-      have_sigma_ = true;
-      inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
-    }
-    calibrated_ = calib_.have_target() && have_sigma_;
+    if (have_sigma()) DoCalibrated();
   }
 
  private:
-  std::string Who() const { return detail::Who(section(), "glr"); }
+  nlohmann::json DoCalibrated() override {
+    if (!(sigma() > 0.0)) {
+      throw Error(who() + ": the input is constant on the fault-free data (sigma = 0); " +
+                  "set sigma.");
+    }
+    inv_two_variance_ = 1.0 / (2.0 * sigma() * sigma());
+    return {{"stddev", stddev()}};
+  }
 
   void DoReset() override {
     next_ = 0;
@@ -69,8 +63,7 @@ class Glr final : public ChangeDetector {
   }
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
-    FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
-    ring_[next_] = in[0] - calib_.mu0();
+    ring_[next_] = in[input()] - mu0();
     next_ = next_ + 1 == window_ ? 0 : next_ + 1;
     count_ = std::min(count_ + 1, window_);
     // S_n over the last n samples, newest first: n = 1 is ring_[next_ - 1].
@@ -83,39 +76,16 @@ class Glr final : public ChangeDetector {
       best = std::max(best, sum * sum * inv_n_[n]);
     }
     const double g = best * inv_two_variance_;
-    out[1] = g;
+    out[g_out_] = g;
     const bool active = g > threshold_;
     if (active && restart_) DoReset();
     return active;
   }
 
-  bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
-  void DoFinishCalibration() override {
-    calib_.RequireSamples(Who());
-    if (!have_sigma_) {
-      if (!(calib_.stats().stddev() > 0.0)) {
-        throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0); " +
-                    "set sigma.");
-      }
-      sigma_ = calib_.stats().stddev();
-      inv_two_variance_ = 1.0 / (2.0 * sigma_ * sigma_);
-    }
-    calib_.ResolveMu0();
-    calibrated_ = true;
-    DoReset();
-  }
-  nlohmann::json DoCalibration() const override {
-    return calib_.Json({{"stddev", calib_.stats().stddev()}, {"sigma", sigma_}});
-  }
-
   std::size_t window_;
   double threshold_;
   bool restart_;
-  detail::MeanCalibration calib_;
-  bool have_sigma_ = false;
-  bool calibrated_ = false;
-  double sigma_ = 0.0;
+  OutputSlot g_out_;
   double inv_two_variance_ = 0.0;
   // Run state: the last min(W, N_k) values of x - mu0, in a ring whose next slot is next_.
   std::vector<double> ring_;

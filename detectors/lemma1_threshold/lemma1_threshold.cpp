@@ -65,44 +65,44 @@ class Lemma1Threshold final : public Threshold {
         window_(static_cast<int>(p.GetInt("window"))),
         hop_(p.GetInt("hop") == 0 ? window_ : static_cast<int>(p.GetInt("hop"))),
         margin_(p.GetDouble("margin")) {
-    const std::string who = "[" + section() + "] (plugin lemma1_threshold)";
     const std::string m = p.GetString("method");
     method_ = m == "box" ? Method::kBox : m == "vertices" ? Method::kVertices : Method::kExact;
     if (p.Has("output")) output_name_ = p.GetString("output");
     for (const auto& a : p.GetList("absolute")) {
       const auto v = parse::Double(a);
       if (!v || !(*v >= 0.0) || !std::isfinite(*v)) {
-        throw ConfigError(who + ": absolute = '" + a + "' is not a number >= 0.");
+        throw ConfigError(who() + ": absolute = '" + a + "' is not a number >= 0.");
       }
       absolute_.push_back(*v);
     }
     if (channel_names_.empty()) {
-      throw ConfigError(who + ": channels is empty; name the model inputs to perturb, e.g. Y_m.");
+      throw ConfigError(who() + ": channels is empty; name the model inputs to perturb, e.g. Y_m.");
     }
     for (std::size_t i = 0; i < channel_names_.size(); ++i) {
       for (std::size_t j = 0; j < i; ++j) {
         if (channel_names_[i] == channel_names_[j]) {
-          throw ConfigError(who + ": channels names '" + channel_names_[i] + "' twice.");
+          throw ConfigError(who() + ": channels names '" + channel_names_[i] + "' twice.");
         }
       }
     }
     if (!absolute_.empty() && absolute_.size() != channel_names_.size()) {
-      throw ConfigError(who + ": absolute gives " + std::to_string(absolute_.size()) +
+      throw ConfigError(who() + ": absolute gives " + std::to_string(absolute_.size()) +
                         (absolute_.size() == 1 ? " value" : " values") + " for " +
                         std::to_string(channel_names_.size()) +
                         " channel(s); give one per channel.");
     }
     if (p.Has("margin_sigma")) {
       if (p.GetDouble("margin") != 0.0) {
-        throw ConfigError(who + ": set margin or margin_sigma, not both.");
+        throw ConfigError(who() + ": set margin or margin_sigma, not both.");
       }
       if (!p.Has("residual")) {
-        throw ConfigError(who +
+        throw ConfigError(who() +
                           ": margin_sigma needs 'residual = CHANNEL', the window-mean "
                           "residual whose fault-free sigma it scales.");
       }
       margin_sigma_ = p.GetDouble("margin_sigma");
-      DeclareInput(p.GetString("residual"));
+      residual_ = DeclareInput(p.GetString("residual"));
+      CalibrateOnFaultFreeData(CalibrationRows::kHeldOut);
     }
     DeclareNetwork(model_, /*read_inputs=*/true);
   }
@@ -111,14 +111,13 @@ class Lemma1Threshold final : public Threshold {
   enum class Method { kBox, kVertices, kExact };
 
   void DoBindNetwork(const std::string& /*model_section*/, const NetworkView& view) override {
-    const std::string who = "[" + section() + "] (plugin lemma1_threshold)";
     // The model's inputs as the chain feeds them must be the view's, in order.
     const int begin = network_inputs_begin();
     for (int i = 0; i < view.input_size(); ++i) {
       const std::size_t at = static_cast<std::size_t>(begin + i);
       const std::string& name = view.inputs[static_cast<std::size_t>(i)];
       if (at >= inputs().size() || inputs()[at].ToString() != name) {
-        throw ConfigError(who + ": input " + std::to_string(i + 1) + " of the network of [" +
+        throw ConfigError(who() + ": input " + std::to_string(i + 1) + " of the network of [" +
                           model_ + "] is '" + name + "', which is not the model's channel " +
                           (at < inputs().size() ? "'" + inputs()[at].ToString() + "'" : "list") +
                           ".");
@@ -133,7 +132,7 @@ class Lemma1Threshold final : public Threshold {
       if (found < 0) {
         std::string list;
         for (const auto& in : view.inputs) list += (list.empty() ? "" : ", ") + in;
-        throw ConfigError(who + ": channels names '" + name + "', which is not an input of [" +
+        throw ConfigError(who() + ": channels names '" + name + "', which is not an input of [" +
                           model_ + "]. Its inputs are: " + list + ".");
       }
       channels.push_back(found);
@@ -147,7 +146,7 @@ class Lemma1Threshold final : public Threshold {
       if (output < 0) {
         std::string list;
         for (const auto& o : view.outputs) list += (list.empty() ? "" : ", ") + o;
-        throw ConfigError(who + ": output '" + output_name_ + "' is not an output of [" + model_ +
+        throw ConfigError(who() + ": output '" + output_name_ + "' is not an output of [" + model_ +
                           "]. Its outputs are: " + list + ".");
       }
     }
@@ -155,7 +154,7 @@ class Lemma1Threshold final : public Threshold {
     if (method_ == Method::kVertices &&
         (!bounder_->one_hidden_layer() ||
          bounder_->hidden_size() > lemma1::Bounder::kMaxVertexNeurons)) {
-      throw ConfigError(who +
+      throw ConfigError(who() +
                         ": method = vertices enumerates the 2^q vertices of one hidden "
                         "layer of at most " +
                         std::to_string(lemma1::Bounder::kMaxVertexNeurons) +
@@ -175,7 +174,7 @@ class Lemma1Threshold final : public Threshold {
       const double expected = view.Evaluate(x)[output];
       const double got = bounder_->Evaluate(x.data());
       if (!(std::abs(got - expected) <= 1e-9 * (1.0 + std::abs(expected)))) {
-        throw DataError(who + ": its forward pass gives " + parse::Format(got) + " where [" +
+        throw DataError(who() + ": its forward pass gives " + parse::Format(got) + " where [" +
                         model_ + "] predicts " + parse::Format(expected) +
                         "; it refuses to bound a network it does not reproduce.");
       }
@@ -196,7 +195,7 @@ class Lemma1Threshold final : public Threshold {
     observed_since_reset_ = 0;
   }
 
-  bool DoEvaluate(std::span<const double> in, std::span<double> out) override {
+  std::optional<Limits> DoEvaluate(std::span<const double> in, std::span<double> /*out*/) override {
     FDI_DEMAND(bounder_.has_value(), "the chain binds the network before running");
     const std::size_t n = sum_.size();
     const auto begin = static_cast<std::size_t>(network_inputs_begin());
@@ -208,9 +207,8 @@ class Lemma1Threshold final : public Threshold {
       slot[i] = v;
     }
     ++count_;
-    if (count_ == 1) out[0] = out[1] = 0.0;
     // The first evaluation once the window is full, then every hop samples.
-    if (count_ < window_ || --until_next_ > 0) return false;
+    if (count_ < window_ || --until_next_ > 0) return std::nullopt;
     until_next_ = hop_;
     // Sum afresh so rounding does not accumulate over long runs.
     std::fill(sum_.begin(), sum_.end(), 0.0);
@@ -235,30 +233,21 @@ class Lemma1Threshold final : public Threshold {
         break;
     }
     const double m = margin_sigma_ ? *margin_sigma_ * sigma_ : margin_;
-    out[0] = range.lo - y - m;
-    out[1] = range.hi - y + m;
-    return true;
+    return Limits{range.lo - y - m, range.hi - y + m};
   }
 
   // margin_sigma: the spread of the window-mean residual on held-out fault-free data; the first
   // window after each start is skipped, as its mean is not yet over a whole window.
-  bool DoNeedsCalibration() const override { return margin_sigma_.has_value() && !calibrated_; }
-  bool DoCalibratesOnHeldOut() const override { return true; }
   void DoObserveCalibration(std::span<const double> in) override {
-    if (++observed_since_reset_ > window_) stats_.Add(in[0]);
+    if (++observed_since_reset_ > window_) stats_.Add(in[residual_]);
   }
-  void DoFinishCalibration() override {
+  nlohmann::json DoFinishCalibration() override {
     if (stats_.count() < 2) {
-      throw Error("[" + section() + "] (plugin lemma1_threshold): calibration saw " +
-                  std::to_string(stats_.count()) +
+      throw Error(who() + ": calibration saw " + std::to_string(stats_.count()) +
                   " held-out window means; margin_sigma needs at least 2 (more fault-free data, "
                   "or a larger [train] validation_fraction).");
     }
     sigma_ = stats_.stddev();
-    calibrated_ = true;
-  }
-  nlohmann::json DoCalibration() const override {
-    if (stats_.count() == 0) return {};
     return {{"samples", stats_.count()},
             {"residual_mean", stats_.mean()},
             {"residual_sigma", sigma_},
@@ -278,6 +267,7 @@ class Lemma1Threshold final : public Threshold {
   int hop_;
   double margin_;
   std::optional<double> margin_sigma_;
+  InputSlot residual_;
   std::optional<lemma1::Bounder> bounder_;
   // Run state: the last `window` input samples, their sums, the samples seen.
   std::vector<double> ring_, sum_, mean_, radius_;
@@ -288,7 +278,6 @@ class Lemma1Threshold final : public Threshold {
   RunningStats stats_;
   std::int64_t observed_since_reset_ = 0;
   double sigma_ = 0.0;
-  bool calibrated_ = false;
 };
 
 }  // namespace fdi::plugins

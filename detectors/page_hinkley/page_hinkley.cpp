@@ -18,14 +18,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <string>
 
 #include "../common/mean_change.hpp"
 #include "fdi/plugin.hpp"
 
 namespace fdi::plugins {
 
-class PageHinkley final : public ChangeDetector {
+class PageHinkley final : public detail::MeanChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
     detail::DeclareInputAndTarget(s);
@@ -38,24 +37,26 @@ class PageHinkley final : public ChangeDetector {
   }
 
   explicit PageHinkley(const Params& p)
-      : ChangeDetector(p),
+      : MeanChangeDetector(p, detail::SigmaUnits(p)),
         delta_(p.GetDouble("delta")),
         threshold_(p.GetDouble("threshold")),
-        sigma_units_(detail::SigmaUnits(p)),
         restart_(p.GetBool("restart")),
-        calib_(p) {
-    DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".ph_pos");
-    DeclareOutput(section() + ".ph_neg");
-    calibrated_ = calib_.have_target() && !sigma_units_;
-    if (calibrated_) {
-      delta_abs_ = delta_;
-      lambda_ = threshold_;
-    }
+        ph_pos_out_(DeclareOutput(section() + ".ph_pos")),
+        ph_neg_out_(DeclareOutput(section() + ".ph_neg")) {
+    if (!needs_calibration()) DoCalibrated();
   }
 
  private:
-  std::string Who() const { return detail::Who(section(), "page_hinkley"); }
+  // delta and lambda in input units.
+  nlohmann::json DoCalibrated() override {
+    if (!(unit() > 0.0)) {
+      throw Error(who() + ": the input is constant on the fault-free data (sigma = 0), so " +
+                  "scale = sigma gives a zero threshold; use scale = absolute.");
+    }
+    delta_abs_ = delta_ * unit();
+    lambda_ = threshold_ * unit();
+    return {{"delta", delta_abs_}, {"threshold", lambda_}};
+  }
 
   void DoReset() override {
     started_ = false;
@@ -64,8 +65,7 @@ class PageHinkley final : public ChangeDetector {
   }
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
-    FDI_DEMAND(calibrated_, "the chain calibrates a stage before it runs it");
-    const double e = in[0] - calib_.mu0();
+    const double e = in[input()] - mu0();
     if (started_) {
       ph_pos_ = std::max(0.0, ph_pos_ + e - delta_abs_);
       ph_neg_ = std::max(0.0, ph_neg_ - e - delta_abs_);
@@ -75,46 +75,24 @@ class PageHinkley final : public ChangeDetector {
       ph_pos_ = 0.0;
       ph_neg_ = 0.0;
     }
-    out[1] = ph_pos_;
-    out[2] = ph_neg_;
+    out[ph_pos_out_] = ph_pos_;
+    out[ph_neg_out_] = ph_neg_;
     const bool active = std::max(ph_pos_, ph_neg_) > lambda_;
     if (active && restart_) DoReset();
     return active;
   }
 
-  bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
-  void DoFinishCalibration() override {
-    calib_.RequireSamples(Who());
-    sigma_ = calib_.stats().stddev();
-    if (sigma_units_ && !(sigma_ > 0.0)) {
-      throw Error(Who() + ": the input is constant on the fault-free data (sigma = 0), so " +
-                  "scale = sigma gives a zero threshold; use scale = absolute.");
-    }
-    calib_.ResolveMu0();
-    const double unit = sigma_units_ ? sigma_ : 1.0;
-    delta_abs_ = delta_ * unit;
-    lambda_ = threshold_ * unit;
-    calibrated_ = true;
-    DoReset();
-  }
-  nlohmann::json DoCalibration() const override {
-    return calib_.Json({{"sigma", sigma_}, {"delta", delta_abs_}, {"threshold", lambda_}});
-  }
-
   double delta_;
   double threshold_;
-  bool sigma_units_;
   bool restart_;
-  detail::MeanCalibration calib_;
-  bool calibrated_ = false;
+  OutputSlot ph_pos_out_;
+  OutputSlot ph_neg_out_;
   double delta_abs_ = 0.0;
   double lambda_ = 0.0;
   // Run state: whether a sample was seen since Reset, and ph+_k, ph-_k.
   bool started_ = false;
   double ph_pos_ = 0.0;
   double ph_neg_ = 0.0;
-  double sigma_ = 0.0;
 };
 
 }  // namespace fdi::plugins

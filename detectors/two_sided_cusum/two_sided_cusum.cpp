@@ -15,7 +15,7 @@
 
 namespace fdi::plugins {
 
-class TwoSidedCusum final : public ChangeDetector {
+class TwoSidedCusum final : public detail::MeanChangeDetector {
  public:
   static void DeclareParams(ParamSchema& s) {
     detail::DeclareInputAndTarget(s);
@@ -27,65 +27,48 @@ class TwoSidedCusum final : public ChangeDetector {
   }
 
   explicit TwoSidedCusum(const Params& p)
-      : ChangeDetector(p),
+      : MeanChangeDetector(p, detail::SigmaUnits(p)),
         drift_(p.GetDouble("drift")),
         threshold_(p.GetDouble("threshold")),
-        sigma_units_(detail::SigmaUnits(p)),
         restart_(p.GetBool("restart")),
-        calib_(p) {
-    DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".g_pos");
-    DeclareOutput(section() + ".g_neg");
-    calibrated_ = calib_.have_target() && !sigma_units_;
-    if (calibrated_) {
-      nu_ = drift_;
-      h_ = threshold_;
-    }
+        g_pos_out_(DeclareOutput(section() + ".g_pos")),
+        g_neg_out_(DeclareOutput(section() + ".g_neg")) {
+    if (!needs_calibration()) DoCalibrated();
   }
 
  private:
+  // nu and h in input units.
+  nlohmann::json DoCalibrated() override {
+    nu_ = drift_ * unit();
+    h_ = threshold_ * unit();
+    return {{"drift", nu_}, {"threshold", h_}};
+  }
+
   void DoReset() override {
     g_pos_ = 0.0;
     g_neg_ = 0.0;
   }
 
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
-    const double e = in[0] - calib_.mu0();
+    const double e = in[input()] - mu0();
     g_pos_ = std::max(0.0, g_pos_ + e - nu_);
     g_neg_ = std::max(0.0, g_neg_ - e - nu_);
-    out[1] = g_pos_;
-    out[2] = g_neg_;
+    out[g_pos_out_] = g_pos_;
+    out[g_neg_out_] = g_neg_;
     const bool active = std::max(g_pos_, g_neg_) > h_;
     if (active && restart_) DoReset();
     return active;
   }
 
-  bool DoNeedsCalibration() const override { return !calibrated_; }
-  void DoObserveCalibration(std::span<const double> in) override { calib_.Observe(in[0]); }
-  void DoFinishCalibration() override {
-    calib_.RequireSamples(detail::Who(section(), "two_sided_cusum"));
-    sigma_ = calib_.stats().stddev();
-    calib_.ResolveMu0();
-    const double unit = sigma_units_ ? sigma_ : 1.0;
-    nu_ = drift_ * unit;
-    h_ = threshold_ * unit;
-    calibrated_ = true;
-  }
-  nlohmann::json DoCalibration() const override {
-    return calib_.Json({{"sigma", sigma_}, {"drift", nu_}, {"threshold", h_}});
-  }
-
   double drift_;
   double threshold_;
-  bool sigma_units_;
   bool restart_;
-  detail::MeanCalibration calib_;
-  bool calibrated_ = false;
+  OutputSlot g_pos_out_;
+  OutputSlot g_neg_out_;
   double nu_ = 0.0;
   double h_ = 0.0;
   double g_pos_ = 0.0;
   double g_neg_ = 0.0;
-  double sigma_ = 0.0;
 };
 
 }  // namespace fdi::plugins

@@ -16,17 +16,20 @@ class LevelAlarm final : public fdi::ChangeDetector {
   }
 
   explicit LevelAlarm(const fdi::Params& p)
-      : ChangeDetector(p), center_(p.GetDouble("center")), limit_(p.GetDouble("limit")) {
-    DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".distance");
-  }
+      : ChangeDetector(p),
+        x_(DeclareInput(p.GetString("input"))),
+        distance_(DeclareOutput(section() + ".distance")),
+        center_(p.GetDouble("center")),
+        limit_(p.GetDouble("limit")) {}
 
  private:
   bool DoUpdate(std::span<const double> in, std::span<double> out) override {
-    out[1] = std::abs(in[0] - center_);
-    return out[1] > limit_;
+    out[distance_] = std::abs(in[x_] - center_);
+    return out[distance_] > limit_;
   }
 
+  fdi::InputSlot x_;
+  fdi::OutputSlot distance_;
   double center_;
   double limit_;
 };

@@ -297,8 +297,7 @@ Params Resolve(const Config& config, std::string_view section, const ParamSchema
                const std::string& plugin, const std::vector<std::string>& framework_keys) {
   const ConfigSection* s = config.Find(section);
   const std::string name(section);
-  const std::string who =
-      plugin.empty() ? "[" + name + "]" : "[" + name + "] (plugin " + plugin + ")";
+  const std::string who = SectionLabel(name, plugin);
   std::map<std::string, std::vector<std::string>> values;
   std::map<std::string, std::string> first_origin;
   if (s != nullptr) {

@@ -102,11 +102,11 @@ Instance<Stage> Plugin::Create(const Params& params) const {
   } catch (const ConfigError&) {
     throw;
   } catch (const std::exception& e) {
-    throw ConfigError("[" + params.section() + "] (plugin " + name_ +
-                      "): could not be created: " + e.what());
+    throw ConfigError(SectionLabel(params.section(), name_) +
+                      ": could not be created: " + e.what());
   } catch (...) {
-    throw ConfigError("[" + params.section() + "] (plugin " + name_ +
-                      "): could not be created: an unknown exception was thrown.");
+    throw ConfigError(SectionLabel(params.section(), name_) +
+                      ": could not be created: an unknown exception was thrown.");
   }
   FDI_DEMAND(stage != nullptr, "a plugin factory returns an object");
   FDI_DEMAND(stage->role() == role_, "a plugin creates a stage of the role it declares");

@@ -9,6 +9,12 @@
 
 namespace fdi {
 
+std::string SectionLabel(std::string_view section, std::string_view plugin) {
+  std::string label = "[" + std::string(section) + "]";
+  if (!plugin.empty()) label += " (plugin " + std::string(plugin) + ")";
+  return label;
+}
+
 const char* ParamTypeName(ParamType type) {
   switch (type) {
     case ParamType::kDouble: return "number";

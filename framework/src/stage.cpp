@@ -19,16 +19,19 @@ const char* RoleName(Role role) {
 }
 
 Stage::Stage(Role role, const Params& params)
-    : role_(role), section_(params.section()), plugin_(params.plugin()) {}
+    : role_(role),
+      section_(params.section()),
+      plugin_(params.plugin()),
+      who_(SectionLabel(section_, plugin_)) {}
 
 Stage::~Stage() = default;
 
-int Stage::DeclareInput(std::string_view channel) {
+InputSlot Stage::DeclareInput(std::string_view channel) {
   inputs_.push_back(ChannelRef::Parse(channel, "[" + section_ + "]"));
-  return static_cast<int>(inputs_.size()) - 1;
+  return InputSlot(inputs_.size() - 1);
 }
 
-int Stage::DeclareOutput(std::string name, ChannelKind kind, double noise_std) {
+OutputSlot Stage::DeclareOutput(std::string name, ChannelKind kind, double noise_std) {
   const ChannelRef ref = ChannelRef::Parse(name, "[" + section_ + "]");
   if (ref.delay != 0) {
     throw ConfigError("[" + section_ + "]: output channel '" + name + "' cannot carry a delay.");
@@ -39,7 +42,7 @@ int Stage::DeclareOutput(std::string name, ChannelKind kind, double noise_std) {
     }
   }
   outputs_.push_back(ChannelDecl{std::move(name), kind, noise_std});
-  return static_cast<int>(outputs_.size()) - 1;
+  return OutputSlot(outputs_.size() - 1);
 }
 
 void Stage::DeclareNetwork(std::string model_section, bool read_inputs) {
@@ -69,6 +72,7 @@ void Stage::Prepare(double sample_period) {
 }
 
 void Stage::Reset() {
+  ResetRole();
   DoReset();
 }
 
@@ -77,22 +81,21 @@ void Stage::BindNetwork(const std::string& model_section, const NetworkView& vie
   DoBindNetwork(model_section, view);
 }
 
-bool Stage::needs_calibration() const {
-  return !calibration_finished_ && DoNeedsCalibration();
+void Stage::CalibrateOnFaultFreeData(CalibrationRows rows) {
+  calibrates_ = true;
+  held_out_ = rows == CalibrationRows::kHeldOut;
 }
 
 void Stage::ObserveCalibration(std::span<const double> in) {
+  FDI_DEMAND(needs_calibration(), "only a stage that still needs calibration observes");
   FDI_DEMAND(in.size() == inputs_.size(), "calibration passes one value per declared input");
   DoObserveCalibration(in);
 }
 
 void Stage::FinishCalibration() {
-  DoFinishCalibration();
-  calibration_finished_ = true;
-}
-
-nlohmann::json Stage::calibration() const {
-  return DoCalibration();
+  FDI_DEMAND(needs_calibration(), "a calibrating stage finishes its calibration once");
+  calibration_ = DoFinishCalibration();
+  calibrated_ = true;
 }
 
 Plant::Plant(const Params& params) : Stage(Role::kPlant, params) {}
@@ -110,8 +113,8 @@ bool Plant::Step(std::span<double> out) {
 double Plant::plant_sample_period() const {
   const double ts = DoSamplePeriod();
   if (!(ts > 0.0) || !std::isfinite(ts)) {
-    throw ConfigError("[" + section() + "] (plugin " + plugin() + "): the sample period " +
-                      std::to_string(ts) + " s is not a positive number.");
+    throw ConfigError(who() + ": the sample period " + std::to_string(ts) +
+                      " s is not a positive number.");
   }
   return ts;
 }
@@ -183,6 +186,25 @@ TrainSummary Model::Train(const TrainingSet& data) {
   return DoTrain(data);
 }
 
+std::vector<std::string> Model::input_names() const {
+  std::vector<std::string> names;
+  for (const auto& in : inputs()) names.push_back(in.ToString());
+  return names;
+}
+
+std::vector<std::string> Model::output_names() const {
+  std::vector<std::string> names;
+  for (const auto& out : outputs()) names.push_back(out.name);
+  return names;
+}
+
+const NetworkView* Model::network_view() const {
+  if (!DoNetworkView(view_)) return nullptr;
+  view_.inputs = input_names();
+  view_.outputs = output_names();
+  return &view_;
+}
+
 void Model::Save(const std::filesystem::path& file) const {
   DoSave(file);
 }
@@ -217,13 +239,18 @@ Threshold::~Threshold() = default;
 
 bool Threshold::Evaluate(std::span<const double> in, std::span<double> out) {
   CheckSpans(in.size(), out.size());
-  const bool evaluated = DoEvaluate(in, out);
-  if (evaluated && !(out[0] <= out[1])) {
-    throw Error("[" + section() + "] (plugin " + plugin() +
-                "): limits lo = " + parse::Format(out[0]) + " and hi = " + parse::Format(out[1]) +
-                " are not ordered (lo must not exceed hi).");
+  FDI_DEMAND(!needs_calibration(), "the chain calibrates a stage before it runs it");
+  const std::optional<Limits> limits = DoEvaluate(in, out);
+  if (limits) {
+    if (!(limits->lo <= limits->hi)) {
+      throw Error(who() + ": limits lo = " + parse::Format(limits->lo) + " and hi = " +
+                  parse::Format(limits->hi) + " are not ordered (lo must not exceed hi).");
+    }
+    limits_ = *limits;
   }
-  return evaluated;
+  out[0] = limits_.lo;
+  out[1] = limits_.hi;
+  return limits.has_value();
 }
 
 ChangeDetector::ChangeDetector(const Params& params) : Stage(Role::kChangeDetector, params) {
@@ -233,6 +260,7 @@ ChangeDetector::~ChangeDetector() = default;
 
 bool ChangeDetector::Update(std::span<const double> in, std::span<double> out) {
   CheckSpans(in.size(), out.size());
+  FDI_DEMAND(!needs_calibration(), "the chain calibrates a stage before it runs it");
   const bool active = DoUpdate(in, out);
   out[0] = active ? 1.0 : 0.0;
   return active;

@@ -18,9 +18,9 @@ class Difference final : public ResidualGenerator {
 
   explicit Difference(const Params& p)
       : ResidualGenerator(p), ring_(static_cast<std::size_t>(p.GetInt("window")), 0.0) {
-    DeclareInput(p.GetString("measured"));
-    DeclareInput(p.GetString("estimate"));
-    DeclareOutput(p.GetString("output"));
+    measured_ = DeclareInput(p.GetString("measured"));
+    estimate_ = DeclareInput(p.GetString("estimate"));
+    residual_ = DeclareOutput(p.GetString("output"));
   }
 
  private:
@@ -32,9 +32,9 @@ class Difference final : public ResidualGenerator {
   }
 
   void DoCompute(std::span<const double> in, std::span<double> out) override {
-    const double r = in[0] - in[1];
+    const double r = in[measured_] - in[estimate_];
     if (ring_.size() == 1) {
-      out[0] = r;
+      out[residual_] = r;
       return;
     }
     sum_ += r - ring_[next_];
@@ -46,9 +46,12 @@ class Difference final : public ResidualGenerator {
       sum_ = 0.0;
       for (const double v : ring_) sum_ += v;
     }
-    out[0] = sum_ / static_cast<double>(count_);
+    out[residual_] = sum_ / static_cast<double>(count_);
   }
 
+  InputSlot measured_;
+  InputSlot estimate_;
+  OutputSlot residual_;
   std::vector<double> ring_;
   std::size_t next_ = 0;
   std::size_t count_ = 0;

@@ -75,8 +75,7 @@ class Linear final : public Model {
     nlohmann::json j;
     j["format"] = kFormat;
     j["version"] = kFormatVersion;
-    j["inputs"] = nlohmann::json::array();
-    for (const auto& in : inputs()) j["inputs"].push_back(in.ToString());
+    j["inputs"] = input_names();
     j["targets"] = targets();
     j["weights"] = nlohmann::json::array();
     for (Eigen::Index r = 0; r < weights_.rows(); ++r) {
@@ -109,9 +108,7 @@ class Linear final : public Model {
         throw DataError(where + " has format version " + j.at("version").dump() +
                         ", this plugin reads version " + std::to_string(kFormatVersion) + ".");
       }
-      std::vector<std::string> expected;
-      for (const auto& in : inputs()) expected.push_back(in.ToString());
-      if (j.at("inputs").get<std::vector<std::string>>() != expected ||
+      if (j.at("inputs").get<std::vector<std::string>>() != input_names() ||
           j.at("targets").get<std::vector<std::string>>() != targets()) {
         throw DataError(where + " was trained for inputs " + j.at("inputs").dump() +
                         " and targets " + j.at("targets").dump() +
@@ -150,27 +147,20 @@ class Linear final : public Model {
     trained_ = true;
   }
 
-  const NetworkView* DoNetworkView() const override {
-    if (!trained_) return nullptr;
-    view_.inputs.clear();
-    for (const auto& in : inputs()) view_.inputs.push_back(in.ToString());
-    view_.outputs.clear();
-    for (const auto& out : outputs()) view_.outputs.push_back(out.name);
-    const auto n_in = weights_.cols();
-    const auto n_out = weights_.rows();
-    view_.input_offset = Eigen::VectorXd::Zero(n_in);
-    view_.input_scale = Eigen::VectorXd::Ones(n_in);
-    view_.output_offset = Eigen::VectorXd::Zero(n_out);
-    view_.output_scale = Eigen::VectorXd::Ones(n_out);
-    view_.layers = {DenseLayer{weights_, bias_, Activation::kIdentity}};
-    return &view_;
+  bool DoNetworkView(NetworkView& view) const override {
+    if (!trained_) return false;
+    view.input_offset = Eigen::VectorXd::Zero(weights_.cols());
+    view.input_scale = Eigen::VectorXd::Ones(weights_.cols());
+    view.output_offset = Eigen::VectorXd::Zero(weights_.rows());
+    view.output_scale = Eigen::VectorXd::Ones(weights_.rows());
+    view.layers = {DenseLayer{weights_, bias_, Activation::kIdentity}};
+    return true;
   }
 
   Eigen::MatrixXd weights_;
   Eigen::VectorXd bias_;
   bool trained_ = false;
   TrainSummary report_;
-  mutable NetworkView view_;
 };
 
 }  // namespace fdi::plugins

@@ -230,11 +230,9 @@ class Mlp final : public Model {
       throw RunError("[" + section() + "]: the model is not trained, so there is nothing to save.");
     }
     mlp::ModelFile f = model_;
-    f.inputs.clear();
-    for (const auto& in : inputs()) f.inputs.push_back(in);
+    f.inputs = inputs();
     f.targets = targets();
-    f.outputs.clear();
-    for (const auto& out : outputs()) f.outputs.push_back(out.name);
+    f.outputs = output_names();
     if (trained_here_) {
       f.training = {{"stop_reason", report_.stop_reason},
                     {"epochs", report_.epochs},
@@ -251,8 +249,8 @@ class Mlp final : public Model {
   void DoLoad(const std::filesystem::path& file) override {
     const std::string where = "model file '" + file.string() + "' of [" + section() + "]";
     mlp::ModelFile f = mlp::FromJson(ReadTextFile(file), where);
-    std::vector<std::string> expected_inputs, got_inputs;
-    for (const auto& in : inputs()) expected_inputs.push_back(in.ToString());
+    const std::vector<std::string> expected_inputs = input_names();
+    std::vector<std::string> got_inputs;
     for (const auto& in : f.inputs) got_inputs.push_back(in.ToString());
     if (got_inputs != expected_inputs || f.targets != targets()) {
       throw DataError(where + " was trained for inputs " + Join(got_inputs) + " and targets " +
@@ -286,18 +284,14 @@ class Mlp final : public Model {
     return out.str();
   }
 
-  const NetworkView* DoNetworkView() const override {
-    if (!trained_) return nullptr;
-    view_.inputs.clear();
-    for (const auto& in : inputs()) view_.inputs.push_back(in.ToString());
-    view_.outputs.clear();
-    for (const auto& out : outputs()) view_.outputs.push_back(out.name);
-    view_.input_offset = model_.input_offset;
-    view_.input_scale = model_.input_scale;
-    view_.layers = model_.network.layers();
-    view_.output_offset = model_.output_offset;
-    view_.output_scale = model_.output_scale;
-    return &view_;
+  bool DoNetworkView(NetworkView& view) const override {
+    if (!trained_) return false;
+    view.input_offset = model_.input_offset;
+    view.input_scale = model_.input_scale;
+    view.layers = model_.network.layers();
+    view.output_offset = model_.output_offset;
+    view.output_scale = model_.output_scale;
+    return true;
   }
 
   std::vector<int> hidden_;
@@ -310,7 +304,6 @@ class Mlp final : public Model {
   bool imported_ = false;
   TrainSummary report_;
   Eigen::VectorXd scaled_in_, scaled_out_;
-  mutable NetworkView view_;
 };
 
 }  // namespace fdi::plugins

@@ -20,16 +20,18 @@ class Thrower final : public fdi::ResidualGenerator {
   }
   explicit Thrower(const fdi::Params& p) : ResidualGenerator(p), at_(p.GetInt("at")) {
     if (p.GetBool("in_constructor")) throw ThrowerFailure("the constructor refused");
-    DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".out");
+    input_ = DeclareInput(p.GetString("input"));
+    output_ = DeclareOutput(section() + ".out");
   }
 
  private:
   void DoReset() override { k_ = 0; }
   void DoCompute(std::span<const double> in, std::span<double> out) override {
     if (k_++ == at_) throw ThrowerFailure("deliberate failure for the test");
-    out[0] = in[0];
+    out[output_] = in[input_];
   }
+  fdi::InputSlot input_;
+  fdi::OutputSlot output_;
   std::int64_t at_;
   std::int64_t k_ = 0;
 };

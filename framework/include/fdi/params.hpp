@@ -65,12 +65,13 @@ class FDI_EXPORT ParamSpec {
   bool repeatable_ = false;
 };
 
-/// The parameters of one plugin (or framework section), declared once.
+/// The parameters of one plugin (or framework section), declared once. From
+/// examples/out_of_tree_plugin/level_alarm.cpp:
 ///
 ///   static void DeclareParams(fdi::ParamSchema& s) {
-///     s.Add("k", 4.0, "1", "Limits are k times the fault-free residual standard
-///     deviation").Min(0); s.Required<std::string>("residual", "", "The residual channel to
-///     judge");
+///     s.Required("input", fdi::ParamType::kString, "", "The channel watched");
+///     s.Add("center", 0.0, "input unit", "The level the channel should stay near");
+///     s.Add("limit", 1.0, "input unit", "Active while |input - center| exceeds this").Min(0.0);
 ///   }
 class FDI_EXPORT ParamSchema {
  public:
@@ -94,6 +95,10 @@ class FDI_EXPORT ParamSchema {
   ParamSpec& Push(ParamSpec spec);
   std::vector<ParamSpec> specs_;
 };
+
+/// How messages name a configured section: "[section] (plugin name)", or "[section]" when
+/// `plugin` is empty (a framework section).
+FDI_EXPORT std::string SectionLabel(std::string_view section, std::string_view plugin);
 
 /// Read-only view of one section's resolved parameters, as a plugin sees them. Values were
 /// validated against the schema before the plugin was created, so the getters do not fail on

@@ -24,7 +24,7 @@ namespace fdi {
 
 /// Bumped whenever a role's layout or the plugin entry points change.
 #ifndef FDI_ABI_VERSION
-#define FDI_ABI_VERSION 1
+#define FDI_ABI_VERSION 2
 #endif
 
 /// What must match between host and plugin for C++ objects to cross the boundary: compiler,

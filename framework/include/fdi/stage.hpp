@@ -1,7 +1,9 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,16 +18,42 @@
 
 namespace fdi {
 
-/// The five roles of an FDI chain (DESIGN.md). The section prefix of a config names the role
-/// it expects: `[plant]`, `[model.*]`, `[residual.*]`, `[threshold.*]`, `[detector.*]`.
+/// The five roles of an FDI chain (README.md, Plugins). The section prefix of a config names the
+/// role it expects: `[plant]`, `[model.*]`, `[residual.*]`, `[threshold.*]`, `[detector.*]`.
 enum class Role { kPlant, kModel, kResidualGenerator, kThreshold, kChangeDetector };
 
 FDI_EXPORT const char* RoleName(Role role);
 
+/// Where a declared input is in the input span a stage's hooks are handed: DeclareInput returns
+/// it, and it converts to that index, so a stage reads `in[x_]`.
+class InputSlot {
+ public:
+  constexpr InputSlot() = default;
+  constexpr explicit InputSlot(std::size_t index) : index_(index) {}
+  constexpr std::size_t index() const { return index_; }
+  constexpr operator std::size_t() const { return index_; }  // NOLINT(google-explicit-constructor)
+
+ private:
+  std::size_t index_ = static_cast<std::size_t>(-1);
+};
+
+/// Where a declared output is in the output span: DeclareOutput returns it, and a stage writes
+/// `out[g_]`.
+class OutputSlot {
+ public:
+  constexpr OutputSlot() = default;
+  constexpr explicit OutputSlot(std::size_t index) : index_(index) {}
+  constexpr std::size_t index() const { return index_; }
+  constexpr operator std::size_t() const { return index_; }  // NOLINT(google-explicit-constructor)
+
+ private:
+  std::size_t index_ = static_cast<std::size_t>(-1);
+};
+
 /// Base of every stage. A stage's constructor declares the channels it reads and writes; the chain
 /// resolves names to indices once, when it is built, and hands each call contiguous spans in
-/// declaration order. Public methods are non-virtual and check; plugins override the private
-/// `Do...` hooks.
+/// declaration order, indexed by the slots the declarations returned. Public methods are
+/// non-virtual and check; plugins override the private `Do...` hooks.
 class FDI_EXPORT Stage {
  public:
   virtual ~Stage();
@@ -36,6 +64,8 @@ class FDI_EXPORT Stage {
   /// The config section of this instance ("threshold.speed") and its plugin name.
   const std::string& section() const { return section_; }
   const std::string& plugin() const { return plugin_; }
+  /// "[section] (plugin name)", the prefix of the stage's messages (SectionLabel).
+  const std::string& who() const { return who_; }
   const std::vector<ChannelRef>& inputs() const { return inputs_; }
   const std::vector<ChannelDecl>& outputs() const { return outputs_; }
   /// Sections of models whose network view this stage consumes (see DeclareNetwork).
@@ -57,25 +87,26 @@ class FDI_EXPORT Stage {
   void BindNetwork(const std::string& model_section, const NetworkView& view);
 
   /// Calibration on fault-free data, for stages that learn figures such as a residual standard
-  /// deviation. The chain streams fault-free samples (the stage's own inputs) through Observe,
-  /// then calls FinishCalibration.
-  bool needs_calibration() const;
+  /// deviation (see CalibrateOnFaultFreeData). The chain streams fault-free samples (the stage's
+  /// own inputs) through Observe, then calls FinishCalibration once.
+  bool needs_calibration() const { return calibrates_ && !calibrated_; }
   void ObserveCalibration(std::span<const double> in);
   void FinishCalibration();
-  /// What calibration found, for the summary (empty when the stage does not calibrate).
-  nlohmann::json calibration() const;
+  /// What calibration found, for the summary: empty until the stage is calibrated, and for a
+  /// stage that does not calibrate.
+  nlohmann::json calibration() const { return calibration_; }
   /// True when the stage wants only the held-out (validation) rows of the fault-free data
   /// observed, as figures of a model's error must be; the stage still runs on every row.
-  bool calibrates_on_held_out() const { return DoCalibratesOnHeldOut(); }
+  bool calibrates_on_held_out() const { return held_out_; }
 
  protected:
   Stage(Role role, const Params& params);
 
-  /// Declares an input channel (`name` or `name[-d]`); returns its index in the input span.
-  int DeclareInput(std::string_view channel);
-  /// Declares an output channel; returns its index in the output span.
-  int DeclareOutput(std::string name, ChannelKind kind = ChannelKind::kDerived,
-                    double noise_std = 0.0);
+  /// Declares an input channel (`name` or `name[-d]`); returns its slot in the input span.
+  InputSlot DeclareInput(std::string_view channel);
+  /// Declares an output channel; returns its slot in the output span.
+  OutputSlot DeclareOutput(std::string name, ChannelKind kind = ChannelKind::kDerived,
+                           double noise_std = 0.0);
   /// Declares that this stage consumes the network view of the model in `model_section`. With
   /// `read_inputs`, the chain also feeds the stage that model's input channels (delays
   /// included), after the stage's own declared inputs; at most one network per stage may.
@@ -83,29 +114,42 @@ class FDI_EXPORT Stage {
   /// Where the model's inputs start in the input span (-1 until the chain attached them).
   int network_inputs_begin() const { return network_inputs_begin_; }
 
+  /// Which fault-free rows a calibrating stage observes: all of them, or only the held-out
+  /// (validation) rows.
+  enum class CalibrationRows { kAll, kHeldOut };
+  /// Says, in the constructor, that this stage calibrates on fault-free data: until the chain
+  /// has streamed the rows through DoObserveCalibration and called DoFinishCalibration once,
+  /// needs_calibration() is true and calibration() empty; then calibration() is what
+  /// DoFinishCalibration returned. A stage that does not call it is never calibrated.
+  void CalibrateOnFaultFreeData(CalibrationRows rows = CalibrationRows::kAll);
+
   /// Checks the spans the chain hands over against the declarations.
   void CheckSpans(std::size_t in, std::size_t out) const;
 
  private:
   virtual void DoPrepare() {}
   virtual void DoReset() {}
+  /// For the role bases: their own run state, cleared before DoReset.
+  virtual void ResetRole() {}
   virtual void DoBindNetwork(const std::string& /*model_section*/, const NetworkView& /*view*/) {}
-  virtual bool DoNeedsCalibration() const { return false; }
   virtual void DoObserveCalibration(std::span<const double> /*in*/) {}
-  virtual void DoFinishCalibration() {}
-  virtual nlohmann::json DoCalibration() const { return {}; }
-  virtual bool DoCalibratesOnHeldOut() const { return false; }
+  /// Turns what was observed into the stage's figures; returns them for calibration().
+  virtual nlohmann::json DoFinishCalibration() { return {}; }
 
   Role role_;
   std::string section_;
   std::string plugin_;
+  std::string who_;
   std::vector<ChannelRef> inputs_;
   std::vector<ChannelDecl> outputs_;
   std::vector<std::string> network_links_;
   std::string network_inputs_of_;
   int network_inputs_begin_ = -1;
   double sample_period_ = 0.0;
-  bool calibration_finished_ = false;
+  bool calibrates_ = false;
+  bool held_out_ = false;
+  bool calibrated_ = false;
+  nlohmann::json calibration_;
 };
 
 /// A source of samples: a simulator or a recording. It has no inputs; each Step writes one
@@ -175,8 +219,9 @@ class FDI_EXPORT Model : public Stage {
   TrainSummary Train(const TrainingSet& data);
   void Save(const std::filesystem::path& file) const;
   void Load(const std::filesystem::path& file);
-  /// The model as a feed-forward network, if it is one (else nullptr).
-  const NetworkView* network_view() const { return DoNetworkView(); }
+  /// The model as a feed-forward network, if it is one (else nullptr); its input and output
+  /// names are the model's channels.
+  const NetworkView* network_view() const;
 
   /// The keys of an estimator of `target` channels from `inputs` (with delays), written as
   /// `output` channels (default <target>_hat): for a model's DeclareParams.
@@ -188,6 +233,9 @@ class FDI_EXPORT Model : public Stage {
   /// Reads the keys of DeclareEstimatorParams and declares the inputs, targets and outputs;
   /// throws ConfigError for no inputs or an output count that differs from the targets'.
   void DeclareEstimator(const Params& params);
+  /// The input channels as text, delays included ("U_m[-25]"), and the output channel names.
+  std::vector<std::string> input_names() const;
+  std::vector<std::string> output_names() const;
 
  private:
   virtual void DoPredict(std::span<const double> in, std::span<double> out) = 0;
@@ -196,9 +244,12 @@ class FDI_EXPORT Model : public Stage {
   virtual TrainSummary DoTrain(const TrainingSet& data);
   virtual void DoSave(const std::filesystem::path& file) const;
   virtual void DoLoad(const std::filesystem::path& file);
-  virtual const NetworkView* DoNetworkView() const { return nullptr; }
+  /// Fills the layers and scaling of the model's network (the base fills the names); returns
+  /// false when the model has none to show (not one, or not trained yet).
+  virtual bool DoNetworkView(NetworkView& /*view*/) const { return false; }
 
   std::vector<std::string> targets_;
+  mutable NetworkView view_;
 };
 
 /// Turns measured and estimated channels into residual channels (PAPER.md eq. 5).
@@ -214,24 +265,38 @@ class FDI_EXPORT ResidualGenerator : public Stage {
   virtual void DoCompute(std::span<const double> in, std::span<double> out) = 0;
 };
 
-/// Residual limits. The base declares two outputs, `<section>.lo` and `<section>.hi` (indices 0
-/// and 1 of the output span); a threshold may declare more after them. Evaluate returns true
-/// when it produced new limits at this sample; between evaluations the limits hold.
+/// The residual limits [lo, hi] a threshold produces.
+struct Limits {
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
+/// Residual limits. The base declares two outputs, `<section>.lo` and `<section>.hi` (slots 0
+/// and 1 of the output span) and writes into them at every sample the limits in force; a
+/// threshold may declare more outputs after them. DoEvaluate returns new limits, or nothing to
+/// keep the last ones (0 and 0 before the first, and again after Reset); limits with lo > hi are
+/// an Error naming the stage. Evaluate returns true when new limits were produced.
 class FDI_EXPORT Threshold : public Stage {
  public:
   ~Threshold() override;
   bool Evaluate(std::span<const double> in, std::span<double> out);
+  /// The limits in force.
+  const Limits& limits() const { return limits_; }
 
  protected:
   explicit Threshold(const Params& params);
 
  private:
-  virtual bool DoEvaluate(std::span<const double> in, std::span<double> out) = 0;
+  virtual std::optional<Limits> DoEvaluate(std::span<const double> in, std::span<double> out) = 0;
+  void ResetRole() final { limits_ = Limits{}; }
+
+  Limits limits_;
 };
 
 /// A change detector on any channels (PAPER.md eq. 12-16, or a CUSUM on a residual). The base
-/// declares output 0, `<section>.active` (1 while a change is detected); DoUpdate returns that
-/// state and fills the plugin's own outputs (its statistic) at the indices DeclareOutput gave.
+/// declares output 0, `<section>.active`, and writes it (1 while a change is detected); DoUpdate
+/// returns that state and fills the plugin's own outputs (its statistic) at the slots
+/// DeclareOutput returned.
 class FDI_EXPORT ChangeDetector : public Stage {
  public:
   ~ChangeDetector() override;
