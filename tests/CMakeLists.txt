@@ -46,6 +46,20 @@ target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main 
 target_include_directories(fdi_chain_test PRIVATE support)
 gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
 
+# What the role bases own for their plugins, and the header comments' examples: excerpts of
+# examples/out_of_tree_plugin/level_alarm.cpp, compiled in here as a static plugin.
+add_library(fdi_level_alarm_builtin OBJECT
+            ${PROJECT_SOURCE_DIR}/examples/out_of_tree_plugin/level_alarm.cpp)
+target_link_libraries(fdi_level_alarm_builtin PUBLIC fdi::fdi PRIVATE fdi_dev_flags)
+target_compile_definitions(fdi_level_alarm_builtin PRIVATE FDI_PLUGIN_NAME="level_alarm"
+                           FDI_STATIC_PLUGIN)
+add_executable(fdi_stage_test stage_test.cpp)
+target_link_libraries(fdi_stage_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
+  fdi_level_alarm_builtin)
+target_include_directories(fdi_stage_test PRIVATE support)
+target_compile_definitions(fdi_stage_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(fdi_stage_test DISCOVERY_TIMEOUT 60)
+
 # The paper's chain (examples/ship/paper.ini) trained and run on a shortened test scenario.
 add_executable(fdi_paper_chain_test paper_chain_test.cpp)
 target_link_libraries(fdi_paper_chain_test PRIVATE fdi GTest::gtest_main fdi_dev_flags

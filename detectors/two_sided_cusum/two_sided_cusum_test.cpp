@@ -191,6 +191,25 @@ TEST(TwoSidedCusum, HandComputedCalibration) {
   EXPECT_EQ(c.at("threshold").get<double>(), 4.0);
 }
 
+TEST(TwoSidedCusum, CalibrationIsEmptyUntilFinished) {
+  const auto d = MakeCusum("drift = 0.5\nthreshold = 4\n");
+  EXPECT_TRUE(d->calibration().is_null());
+  for (const double v : {1.0, 3.0, 5.0}) d->ObserveCalibration(std::span<const double>(&v, 1));
+  EXPECT_TRUE(d->needs_calibration());
+  EXPECT_TRUE(d->calibration().is_null());
+  d->FinishCalibration();
+  EXPECT_FALSE(d->needs_calibration());
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("samples").get<int>(), 3);
+  EXPECT_EQ(c.at("mean").get<double>(), 3.0);
+  EXPECT_EQ(c.at("mu0").get<double>(), 3.0);
+  EXPECT_NEAR(c.at("sigma").get<double>(), 2.0, 1e-15);  // sqrt((4 + 0 + 4) / 2)
+  // Reset clears the run state only.
+  d->Reset();
+  EXPECT_FALSE(d->needs_calibration());
+  EXPECT_EQ(d->calibration(), c);
+}
+
 TEST(TwoSidedCusum, TargetWithSigmaScaleCalibratesSigmaOnly) {
   const auto d = MakeCusum("target = 0\ndrift = 0.5\nthreshold = 5\nscale = sigma\n");
   ASSERT_TRUE(d->needs_calibration());
