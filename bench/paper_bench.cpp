@@ -1,5 +1,5 @@
 // What the paper's method costs (examples/ship/paper.ini): the Lemma-1 bounds on their own, and
-// the whole chain against its plant. The goals: `box` at least 50 times faster than
+// the whole chain against its plant. The goals: `box` at least 50 times faster than
 // `vertices` at q = 10 hidden neurons, and the whole paper chain at least 1.5 million samples per
 // second on one core.
 //
@@ -73,7 +73,7 @@ constexpr int kNeurons[] = {5, 10, 15};
 constexpr const char* kPlugins[] = {"ship_propulsion", "mlp", "difference", "lemma1_threshold",
                                     "adaptive_cusum"};
 
-using fdi::testing::TempDir;
+using fdi::test::TempDir;
 
 template <typename... Values>
 std::string Format(const char* format, Values... values) {

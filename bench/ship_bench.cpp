@@ -1,5 +1,5 @@
 // The per-sample cost of the ship_propulsion plant (plants/ship_propulsion): how many 1 s samples
-// of the closed loop it simulates per second on one core. The goal of the issue is at least two
+// of the closed loop it simulates per second on one core. The goal is at least two
 // million samples per second.
 //
 // The plant is made through PluginLoader::BuiltIn() (fdi_ship_propulsion_builtin linked in), with
@@ -59,7 +59,7 @@ lever_levels = 0.35 1.0
 lever_dwell = 300 900
 )";
 
-using fdi::testing::TempDir;
+using fdi::test::TempDir;
 
 // A ship_propulsion plant from the built-in registry, as tests/support MakeStage does it.
 fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader, const fs::path& dir,

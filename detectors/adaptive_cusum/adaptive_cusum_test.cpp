@@ -25,9 +25,9 @@
 namespace fdi {
 namespace {
 
-using ::fdi::testing::ConfigErrorOf;
-using ::fdi::testing::ErrorOf;
-using ::fdi::testing::MakeStage;
+using ::fdi::test::ConfigErrorOf;
+using ::fdi::test::ErrorOf;
+using ::fdi::test::MakeStage;
 using ::testing::HasSubstr;
 
 Instance<ChangeDetector> MakeGate(const std::string& keys, double sample_period = 1.0) {
@@ -83,8 +83,8 @@ double SmoothedRateStddev(double sigma_u, int n, double ts) {
   return std::sqrt(2.0) * sigma_u / (n * ts);
 }
 
-// PAPER.md eq. (12)-(16) for one channel, written again from the paper and the issue: the rate
-// is the mean of the last N single-step rates (rates before the first sample count as 0), s is
+// PAPER.md eq. (12)-(16) for one channel, written again from the paper and the plugin's README: the
+// rate is the mean of the last N single-step rates (rates before the first sample count as 0), s is
 // the difference of the exponents of the Gaussian densities of |r| with means mu1 and mu0, and
 // the rules are applied in the paper's order.
 struct Reference {
