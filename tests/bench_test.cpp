@@ -391,7 +391,7 @@ TEST(BenchOutput, ParseShardReadsIOfNCountingFromOne) {
 TEST(BenchOutput, ParseShardRefusesAnythingButIOfNWithinItsCount) {
   for (const std::string text : {"0/2", "3/2", "2", "/2", "2/", "a/b", "1/0", "-1/2", "1/-2",
                                  "1/2/3", "1/100001", "100001/100001", ""}) {
-    EXPECT_EQ(testing::ConfigErrorOf([&] { ParseShard(text); }),
+    EXPECT_EQ(test::ConfigErrorOf([&] { ParseShard(text); }),
               "--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.")
         << text;
   }
@@ -416,25 +416,25 @@ TEST(BenchOutput, AScratchFolderIsItsOwnAndGoesWithEverythingInIt) {
     EXPECT_EQ(name.size(), 16u);
     ASSERT_TRUE(fs::is_directory(a.path()));
     fs::create_directories(a.path() / "training-1");
-    testing::WriteText(a.path() / "training-1" / "model.json", "{}");
+    test::WriteText(a.path() / "training-1" / "model.json", "{}");
   }
   EXPECT_FALSE(fs::exists(kept));
 }
 
 // A campaign of one chain on two runs of the ship, whose model is trained first.
 struct SmallCampaign {
-  testing::TempDir dir;
+  test::TempDir dir;
   Campaign campaign;
 };
 
 std::unique_ptr<SmallCampaign> MakeSmallCampaign() {
   auto c = std::make_unique<SmallCampaign>();
   WriteShipScenarios(c->dir.path());
-  testing::WriteText(c->dir / "fixed.ini", ShipChain(c->dir.path(), kFixedJudge));
-  testing::WriteText(c->dir / "c.ini",
-                     "[campaign]\nname = small\ntrain = yes\n"
-                     "[generator]\nscenario = test.ini\nruns = 2\nbase_seed = 40\n"
-                     "[chain.fixed]\nconfig = fixed.ini\n");
+  test::WriteText(c->dir / "fixed.ini", ShipChain(c->dir.path(), kFixedJudge));
+  test::WriteText(c->dir / "c.ini",
+                  "[campaign]\nname = small\ntrain = yes\n"
+                  "[generator]\nscenario = test.ini\nruns = 2\nbase_seed = 40\n"
+                  "[chain.fixed]\nconfig = fixed.ini\n");
   c->campaign = Campaign::FromFile(c->dir / "c.ini", {});
   return c;
 }
@@ -466,14 +466,14 @@ TEST(BenchOutput, TheReportFolderIsRefusedIfItExistsUnlessForcedAndWrittenWhole)
   const fs::path out = c->dir / "out";
   const fs::path folder = out / "report";
   fs::create_directories(folder);
-  testing::WriteText(folder / "keep", "old");
+  test::WriteText(folder / "keep", "old");
   std::ostringstream table;
-  EXPECT_EQ(testing::ConfigErrorOf([&] {
+  EXPECT_EQ(test::ConfigErrorOf([&] {
               RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, false, table);
             }),
             RunFolderExists(folder));
   EXPECT_EQ(table.str(), "");  // refused before any run
-  EXPECT_EQ(testing::ReadText(folder / "keep"), "old");
+  EXPECT_EQ(test::ReadText(folder / "keep"), "old");
 
   const BenchWritten written =
       RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, true, table);
@@ -491,8 +491,8 @@ TEST(BenchOutput, TheReportFolderIsRefusedIfItExistsUnlessForcedAndWrittenWhole)
   const fs::path model = fs::absolute(folder / "models" / "training-1" / "model.speed.json");
   EXPECT_TRUE(fs::is_regular_file(model));
   EXPECT_FALSE(fs::exists(c->dir / "unused.json"));
-  EXPECT_EQ(testing::ReadText(folder / "train.log").substr(0, 28), "training fixed (training 1)\n");
-  const auto json = nlohmann::json::parse(testing::ReadText(folder / "bench.json"));
+  EXPECT_EQ(test::ReadText(folder / "train.log").substr(0, 28), "training fixed (training 1)\n");
+  const auto json = nlohmann::json::parse(test::ReadText(folder / "bench.json"));
   EXPECT_EQ(json["provenance"]["trained"][0]["file"], model.string());
   EXPECT_THAT(json["chains"][0]["config"].get<std::string>(),
               HasSubstr("file = " + model.string() + "\n"));
@@ -515,23 +515,21 @@ TEST(BenchOutput, WithoutAFolderOnlyTheTableIsPrinted) {
 TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeReport) {
   const auto c = MakeSmallCampaign();
   const fs::path s1 = c->dir / "s1.json", s2 = c->dir / "s2.json";
-  testing::WriteText(s1, "old");
+  test::WriteText(s1, "old");
   BenchOptions options;
   options.shard_count = 2;
-  EXPECT_EQ(
-      testing::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, false); }),
-      "'" + s1.string() +
-          "' exists already; pass --force to replace it, or -o to pick "
-          "another.");
-  EXPECT_EQ(testing::ReadText(s1), "old");
+  EXPECT_EQ(test::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, false); }),
+            "'" + s1.string() +
+                "' exists already; pass --force to replace it, or -o to pick "
+                "another.");
+  EXPECT_EQ(test::ReadText(s1), "old");
   // Two jobs (one chain, two runs): the first shard runs job 0, the second job 1.
   EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s1, true).jobs,
             std::vector<std::int64_t>{0});
   options.shard_index = 1;
   EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s2, false).jobs,
             std::vector<std::int64_t>{1});
-  const BenchResults read =
-      BenchResults::FromJson(nlohmann::json::parse(testing::ReadText(s2)), "s2");
+  const BenchResults read = BenchResults::FromJson(nlohmann::json::parse(test::ReadText(s2)), "s2");
   EXPECT_EQ(read.shard_index, 1);
   EXPECT_EQ(read.shard_count, 2);
   EXPECT_EQ(read.jobs, std::vector<std::int64_t>{1});
@@ -544,21 +542,21 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
   const fs::path whole = c->dir / "whole";
   RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, whole, false, table);
-  EXPECT_EQ(WithoutLastColumn(testing::ReadText(merged / "bench.csv")),
-            WithoutLastColumn(testing::ReadText(whole / "bench.csv")));
+  EXPECT_EQ(WithoutLastColumn(test::ReadText(merged / "bench.csv")),
+            WithoutLastColumn(test::ReadText(whole / "bench.csv")));
   for (const char* file : {"curve.csv", "delays.csv"}) {
-    EXPECT_EQ(testing::ReadText(merged / file), testing::ReadText(whole / file)) << file;
+    EXPECT_EQ(test::ReadText(merged / file), test::ReadText(whole / file)) << file;
   }
   EXPECT_FALSE(fs::exists(merged / "train.log"));  // a shard keeps no training log
 
-  EXPECT_EQ(testing::ConfigErrorOf([&] {
+  EXPECT_EQ(test::ConfigErrorOf([&] {
               MergeShardsToFolder({s1.string(), s2.string()}, merged, false, table);
             }),
             RunFolderExists(merged));
   EXPECT_EQ(MergeShardsToFolder({s1.string(), s2.string()}, merged, true, table).folder, merged);
-  testing::WriteText(c->dir / "bad.json", "not json");
+  test::WriteText(c->dir / "bad.json", "not json");
   const std::string bad = (c->dir / "bad.json").string();
-  EXPECT_THAT(testing::ErrorOf([&] {
+  EXPECT_THAT(test::ErrorOf([&] {
                 MergeShardsToFolder({s1.string(), bad}, c->dir / "m2", false, table);
               }),
               ::testing::StartsWith(bad + ": not JSON ("));

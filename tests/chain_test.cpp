@@ -375,7 +375,7 @@ faults = bias spike
 }
 
 TEST(Chain, AnAlarmPatternNoFaultExplainsIsIsolatedAsUnknown) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   // test.limits lists only `bias`, test.wide only `spike`: when both alarm, no fault explains it.
   auto chain = Build(dir, std::string(kLimits) + R"(
@@ -389,9 +389,9 @@ residual = r
 threshold = threshold.wide
 faults = spike
 )");
-  testing::TempDir out;
+  test::TempDir out;
   RunToFolder(*chain, out / "run", false, 1);
-  const std::string events = testing::ReadText(out / "run" / "events.csv");
+  const std::string events = test::ReadText(out / "run" / "events.csv");
   // Spike: the 5-sample means are 0.39 for k = 50..54, above both bands at once: unknown.
   EXPECT_THAT(events, HasSubstr("50,50,isolated,decision,unknown\n"));
   // Fault: 0.27 at k = 102 sets off limits alone (bias); 0.36 at 103 adds wide: unknown.
@@ -420,10 +420,10 @@ Config LimitsChainInCode(const fs::path& dir) {
 }
 
 TEST(Chain, AConfigWrittenInCodeRunsAsItsIniDoes) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   static const PluginLoader loader = PluginLoader::BuiltIn();
-  testing::TempDir out;
+  test::TempDir out;
   const auto run = [&](const Config& config, const std::string& name) {
     auto chain = Chain::Build(config, loader);
     std::ostringstream log;
@@ -434,9 +434,9 @@ TEST(Chain, AConfigWrittenInCodeRunsAsItsIniDoes) {
   run(LimitsChainInCode(dir.path()), "code");
   for (const char* file : {"traces.csv", "events.csv", "config.ini"}) {
     SCOPED_TRACE(file);
-    const std::string ini = testing::ReadText(out / "ini" / file);
+    const std::string ini = test::ReadText(out / "ini" / file);
     EXPECT_FALSE(ini.empty());
-    EXPECT_EQ(testing::ReadText(out / "code" / file), ini);
+    EXPECT_EQ(test::ReadText(out / "code" / file), ini);
   }
 }
 
@@ -453,7 +453,7 @@ std::string MessageAfterOrigin(const Config& config) {
 }
 
 TEST(Chain, AConfigWrittenInCodeGetsTheMessagesOfItsIni) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   const std::string ini = std::string(kCommon) + kLimits;
   struct Mistake {
@@ -481,7 +481,7 @@ TEST(Chain, AConfigWrittenInCodeGetsTheMessagesOfItsIni) {
 }
 
 TEST(Chain, LimitsOutOfOrderStopTheRunNamingStageSampleAndTime) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, R"(
 [threshold.bad]
@@ -500,7 +500,7 @@ at = 7
 }
 
 TEST(Chain, AStageThatWritesNaNStopsTheRunNamingStageSampleAndTime) {
-  testing::TempDir dir;
+  test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, R"(
 [threshold.bad]

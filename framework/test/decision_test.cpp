@@ -102,7 +102,7 @@ struct Sample {
 TEST(DecisionJudging, ThresholdsJudgeAtEvaluationsAndNotAfterAClosedGate) {
   Decision d = TwoTests();
   d.Reset();
-  testing::TempDir dir;
+  test::TempDir dir;
   // Band [-1, 1]. k: what happens (expected alarm of test.limits, test.cusum).
   const std::vector<Sample> samples = {
       {0.0, true, false, false},   // 0: warm-up: nothing is judged (r in band anyway)
@@ -144,7 +144,7 @@ TEST(DecisionJudging, ThresholdsJudgeAtEvaluationsAndNotAfterAClosedGate) {
   }
   // Signatures f = {0, 1}, g = {1}. test.limits alone: only f lists it; test.cusum alone: both
   // list it, g with fewer tests.
-  EXPECT_EQ(testing::ReadText(dir / "events.csv"),
+  EXPECT_EQ(test::ReadText(dir / "events.csv"),
             "sample,t,event,source,detail\n"
             "2,2,alarm_on,test.limits,\n"
             "2,2,isolated,decision,f\n"

@@ -19,20 +19,19 @@ class MisbehavingThreshold final : public fdi::Threshold {
   explicit MisbehavingThreshold(const fdi::Params& p)
       : Threshold(p), at_(p.GetInt("at")), nan_(p.GetString("mode") == "nan") {
     DeclareInput(p.GetString("input"));
-    DeclareOutput(section() + ".level");
+    level_ = DeclareOutput(section() + ".level");
   }
 
  private:
   void DoReset() override { k_ = 0; }
-  bool DoEvaluate(std::span<const double>, std::span<double> out) override {
+  std::optional<fdi::Limits> DoEvaluate(std::span<const double>, std::span<double> out) override {
     const bool bad = k_++ >= at_;
-    out[0] = bad && !nan_ ? 2.0 : -1.0;
-    out[1] = 1.0;
-    out[2] = bad && nan_ ? std::numeric_limits<double>::quiet_NaN() : 0.0;
-    return true;
+    out[level_] = bad && nan_ ? std::numeric_limits<double>::quiet_NaN() : 0.0;
+    return fdi::Limits{bad && !nan_ ? 2.0 : -1.0, 1.0};
   }
   std::int64_t at_;
   bool nan_;
+  fdi::OutputSlot level_;
   std::int64_t k_ = 0;
 };
 

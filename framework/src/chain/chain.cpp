@@ -14,8 +14,6 @@
 
 namespace fdi {
 
-using chain::Describe;
-
 struct Chain::Impl {
   std::vector<Params> resolved;
   std::shared_ptr<const Plugin> plant_plugin;
@@ -200,7 +198,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   } catch (const ConfigError&) {
     throw;
   } catch (const std::exception& e) {
-    const std::string who = running != nullptr ? Describe(*running) : std::string("the chain");
+    const std::string who = running != nullptr ? running->who() : std::string("the chain");
     throw RunError(who + " failed at sample " + std::to_string(k) + " (t = " +
                    parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
                    " s): " + e.what());

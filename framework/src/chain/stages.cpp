@@ -21,9 +21,9 @@ void CheckNetworkView(Model& model, const NetworkView& view) {
   const auto n = static_cast<std::size_t>(view.input_size());
   if (n != model.inputs().size() ||
       static_cast<std::size_t>(view.output_size()) != model.outputs().size()) {
-    throw DataError(Describe(model) + ": its network view has " + std::to_string(n) +
-                    " inputs and " + std::to_string(view.output_size()) +
-                    " outputs; the model has " + std::to_string(model.inputs().size()) + " and " +
+    throw DataError(model.who() + ": its network view has " + std::to_string(n) + " inputs and " +
+                    std::to_string(view.output_size()) + " outputs; the model has " +
+                    std::to_string(model.inputs().size()) + " and " +
                     std::to_string(model.outputs().size()) + ".");
   }
   std::vector<double> x(n), y(model.outputs().size());
@@ -40,7 +40,7 @@ void CheckNetworkView(Model& model, const NetworkView& view) {
     for (std::size_t o = 0; o < y.size(); ++o) {
       const double e = expected[static_cast<Eigen::Index>(o)];
       if (!(std::abs(y[o] - e) <= 1e-9 * (1.0 + std::abs(e)))) {
-        throw DataError(Describe(model) + ": its network view gives " + parse::Format(e) +
+        throw DataError(model.who() + ": its network view gives " + parse::Format(e) +
                         " for output '" + model.outputs()[o].name + "' where the model predicts " +
                         parse::Format(y[o]) + "; a stage bounding the network would bound " +
                         "something else, so the chain refuses to run.");
@@ -100,7 +100,7 @@ std::vector<Slot> OpenStages(const Config& config, const PluginLoader& loader,
     if (of.empty()) continue;
     const Slot* model = FindModel(slots, of);
     if (model == nullptr) {
-      throw ConfigError(Describe(*slot.stage) + " reads the inputs of [" + of +
+      throw ConfigError(slot.stage->who() + " reads the inputs of [" + of +
                         "], which is not a [model.NAME] section of this config.");
     }
     slot.stage->AttachNetworkInputs(model->stage->inputs());
@@ -120,7 +120,7 @@ void CheckNetworkLinks(const std::vector<Slot>& slots) {
   for (const auto& slot : slots) {
     for (const auto& link : slot.stage->network_links()) {
       if (FindModel(slots, link) == nullptr) {
-        throw ConfigError(Describe(*slot.stage) + " consumes the network of [" + link +
+        throw ConfigError(slot.stage->who() + " consumes the network of [" + link +
                           "], which is not a [model.NAME] section of this config.");
       }
     }
@@ -134,12 +134,11 @@ void LoadModels(std::vector<Slot>& slots, const std::map<std::string, std::strin
     if (model.trained()) continue;
     const auto file = model_files.find(model.section());
     if (file == model_files.end()) {
-      throw ConfigError(Describe(model) +
-                        " is not trained and has no 'file = PATH' to load it from.");
+      throw ConfigError(model.who() + " is not trained and has no 'file = PATH' to load it from.");
     }
     std::error_code ec;
     if (!fs::exists(file->second, ec)) {
-      throw ConfigError(Describe(model) + ": model file '" + file->second +
+      throw ConfigError(model.who() + ": model file '" + file->second +
                         "' does not exist; run `fdi train CONFIG` first.");
     }
     model.Load(file->second);
@@ -153,7 +152,7 @@ void BindAndPrepare(std::vector<Slot>& slots, double sample_period) {
       auto& model = static_cast<Model&>(*other.stage);
       const NetworkView* view = model.network_view();
       if (view == nullptr) {
-        throw ConfigError(Describe(*slot.stage) + " consumes the network of " + Describe(model) +
+        throw ConfigError(slot.stage->who() + " consumes the network of " + model.who() +
                           ", which does not expose one.");
       }
       CheckNetworkView(model, *view);

@@ -163,7 +163,7 @@ TrainingSet TrainingData::Assemble(const Model& model) const {
   for (std::size_t i = 0; i < plugins_.size(); ++i) {
     auto stage = MakePlant(i);
     auto& source = static_cast<Plant&>(*stage);
-    const std::string who = Describe(source);
+    const std::string who = source.who();
     // The columns this model needs, as plant channel indices.
     std::vector<int> input_channels, target_channels;
     int depth = 0;
@@ -228,7 +228,7 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
     if (!model.trainable()) continue;
     const auto file = model_files.find(model.section());
     if (file == model_files.end()) {
-      throw ConfigError(Describe(model) +
+      throw ConfigError(model.who() +
                         " is trainable but has no 'file = PATH' to save the trained model to.");
     }
     TrainReport report;
@@ -237,7 +237,7 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
     const TrainingSet set = data.Assemble(model);
     report.training_rows = set.inputs.rows();
     report.validation_rows = set.validation_inputs.rows();
-    log << "training " << Describe(model) << " on " << report.training_rows
+    log << "training " << model.who() << " on " << report.training_rows
         << " samples, validating on " << report.validation_rows << "\n";
     report.summary = model.Train(set);
     std::error_code ec;
@@ -262,7 +262,7 @@ void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample
   if (!data.has_data()) {
     std::vector<std::string> names;
     for (const auto& s : slots) {
-      if (s.stage->needs_calibration()) names.push_back(Describe(*s.stage));
+      if (s.stage->needs_calibration()) names.push_back(s.stage->who());
     }
     throw ConfigError(Join(names) +
                       " calibrate on fault-free data: add a [train] section with "

@@ -21,10 +21,6 @@ std::string Join(const std::vector<std::string>& words) {
 
 }  // namespace
 
-std::string Describe(const Stage& stage) {
-  return "[" + stage.section() + "] (plugin " + stage.plugin() + ")";
-}
-
 int ChannelTable::Add(const std::string& name, ChannelKind kind, int writer,
                       const std::string& who) {
   if (const int existing = Find(name); existing >= 0) {
@@ -57,11 +53,11 @@ ChannelTable ListChannels(const Plant& plant, const std::vector<const Stage*>& s
   ChannelTable table;
   table.Add("t", ChannelKind::kDerived, ChannelTable::kChainWriter, "the chain (time)");
   for (const auto& decl : plant.outputs()) {
-    table.Add(decl.name, decl.kind, ChannelTable::kPlantWriter, Describe(plant));
+    table.Add(decl.name, decl.kind, ChannelTable::kPlantWriter, plant.who());
   }
   for (std::size_t s = 0; s < stages.size(); ++s) {
     for (const auto& decl : stages[s]->outputs()) {
-      table.Add(decl.name, decl.kind, static_cast<int>(s), Describe(*stages[s]));
+      table.Add(decl.name, decl.kind, static_cast<int>(s), stages[s]->who());
     }
   }
   return table;
@@ -84,15 +80,14 @@ Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool ma
     for (const auto& ref : stage.inputs()) {
       const int ch = w.channels.Find(ref.name);
       if (ch < 0) {
-        throw ConfigError(
-            Describe(stage) + " reads channel '" + ref.name + "', which " +
-            (main_plant ? "nothing in the chain" : Describe(plant) + " and the chain") +
-            " writes. The channels are: " + Join(w.channels.names()) + ".");
+        throw ConfigError(stage.who() + " reads channel '" + ref.name + "', which " +
+                          (main_plant ? "nothing in the chain" : plant.who() + " and the chain") +
+                          " writes. The channels are: " + Join(w.channels.names()) + ".");
       }
       const int writer = w.channels.writer(static_cast<std::size_t>(ch));
       if (writer >= static_cast<int>(s)) {
-        throw ConfigError(Describe(stage) + " reads channel '" + ref.name + "', written by " +
-                          Describe(*stages[static_cast<std::size_t>(writer)]) +
+        throw ConfigError(stage.who() + " reads channel '" + ref.name + "', written by " +
+                          stages[static_cast<std::size_t>(writer)]->who() +
                           ", which runs later: the stages form a cycle.");
       }
       taps.push_back(Tap{ch, ref.delay});

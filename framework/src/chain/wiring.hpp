@@ -11,9 +11,6 @@
 
 namespace fdi::chain {
 
-/// "[section] (plugin name)", for messages.
-std::string Describe(const Stage& stage);
-
 /// The channels of a chain bound to one plant: name, kind and writer of each, in bus order.
 /// Add is the only way in, and it holds the rule that every channel has one writer.
 class ChannelTable {
