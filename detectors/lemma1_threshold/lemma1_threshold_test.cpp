@@ -1,4 +1,4 @@
-// Tests of the lemma1_threshold plugin, driven as the chain drives it (framework/src/chain.cpp):
+// Tests of the lemma1_threshold plugin, driven as the chain drives it (framework/src/chain/):
 // the stage is made from INI text, the model's input channels are attached, the network view is
 // bound, then Prepare, Reset and one Evaluate per sample. Every limit is checked against an
 // independent computation written here: the window mean in two passes, a forward pass from the
@@ -589,7 +589,7 @@ TEST(Lemma1Threshold, EmptyChannelsIsAnError) {
 // reproduces the view's; a view it reproduces is accepted, which every well-formed view should
 // be, whatever its scaling signs, depth or output count. Whether the view computes what the
 // model predicts is checked by the chain before it binds (CheckNetworkView in
-// framework/src/chain.cpp), not here.
+// framework/src/chain/stages.cpp), not here.
 TEST(Lemma1Threshold, AcceptsAViewItReproduces) {
   std::mt19937_64 rng(17);
   const auto real = [&](double lo, double hi) {
