@@ -346,10 +346,11 @@ TEST(Chain, AnUntrainedModelWithoutFileTellsToTrain) {
   }
 }
 
-TEST(Chain, IsolationPicksTheMostSpecificSignature) {
+// The events of kLimits plus a second test, `wide` (band 0.3), on the same residual, listing
+// `wide_faults`.
+std::string EventsWithWideTest(const std::string& wide_faults) {
   test::TempDir dir;
   WriteRecordings(dir);
-  // Two tests on the same residual; fault `bias` sets off both, fault `spike` only `wide`.
   auto chain = Build(dir, std::string(kLimits) + R"(
 [threshold.wide]
 plugin = fixed_threshold
@@ -359,11 +360,15 @@ hi = 0.3
 [test.wide]
 residual = r
 threshold = threshold.wide
-faults = bias spike
-)");
+faults = )" + wide_faults + "\n");
   test::TempDir out;
   RunToFolder(*chain, out / "run", false, 1);
-  const std::string events = test::ReadText(out / "run" / "events.csv");
+  return test::ReadText(out / "run" / "events.csv");
+}
+
+TEST(Chain, IsolationPicksTheMostSpecificSignature) {
+  // Fault `bias` sets off both tests, fault `spike` only `wide`.
+  const std::string events = EventsWithWideTest("bias spike");
   // Spike (means 0.39 for k = 50..54): both tests alarm: only `bias` has both -> bias.
   // Fault: limits alarms at 102 (0.27 > 0.2) alone -> bias (the only class with `limits`);
   // wide joins at 103 (0.36 > 0.3) -> still bias.
@@ -375,23 +380,8 @@ faults = bias spike
 }
 
 TEST(Chain, AnAlarmPatternNoFaultExplainsIsIsolatedAsUnknown) {
-  test::TempDir dir;
-  WriteRecordings(dir);
   // test.limits lists only `bias`, test.wide only `spike`: when both alarm, no fault explains it.
-  auto chain = Build(dir, std::string(kLimits) + R"(
-[threshold.wide]
-plugin = fixed_threshold
-lo = -0.3
-hi = 0.3
-
-[test.wide]
-residual = r
-threshold = threshold.wide
-faults = spike
-)");
-  test::TempDir out;
-  RunToFolder(*chain, out / "run", false, 1);
-  const std::string events = test::ReadText(out / "run" / "events.csv");
+  const std::string events = EventsWithWideTest("spike");
   // Spike: the 5-sample means are 0.39 for k = 50..54, above both bands at once: unknown.
   EXPECT_THAT(events, HasSubstr("50,50,isolated,decision,unknown\n"));
   // Fault: 0.27 at k = 102 sets off limits alone (bias); 0.36 at 103 adds wide: unknown.
@@ -480,42 +470,29 @@ TEST(Chain, AConfigWrittenInCodeGetsTheMessagesOfItsIni) {
   EXPECT_THROW(code.Add("run", "se ed", "1"), ConfigError);
 }
 
-TEST(Chain, LimitsOutOfOrderStopTheRunNamingStageSampleAndTime) {
+TEST(Chain, WhatAStageWritesIsCheckedAndAFaultNamesStageSampleAndTime) {
   test::TempDir dir;
   WriteRecordings(dir);
-  auto chain = Build(dir, R"(
-[threshold.bad]
-plugin = misbehaving_threshold
-input = u
-at = 7
-)");
-  try {
-    chain->Run(1);
-    FAIL() << "no RunError";
-  } catch (const RunError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("[threshold.bad] (plugin misbehaving_threshold) failed at "
-                                    "sample 7 (t = 7 s)"));
-    EXPECT_THAT(e.what(), HasSubstr("lo = 2 and hi = 1 are not ordered"));
-  }
-}
-
-TEST(Chain, AStageThatWritesNaNStopsTheRunNamingStageSampleAndTime) {
-  test::TempDir dir;
-  WriteRecordings(dir);
-  auto chain = Build(dir, R"(
-[threshold.bad]
-plugin = misbehaving_threshold
-input = u
-at = 4
-mode = nan
-)");
-  try {
-    chain->Run(1);
-    FAIL() << "no RunError";
-  } catch (const RunError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("[threshold.bad] (plugin misbehaving_threshold) failed at "
-                                    "sample 4 (t = 4 s)"));
-    EXPECT_THAT(e.what(), HasSubstr("): it wrote NaN"));
+  struct Case {
+    const char* keys;
+    const char* where;
+    const char* why;
+  };
+  for (const Case& c : {Case{"at = 7\n", "sample 7 (t = 7 s)", "lo = 2 and hi = 1 are not ordered"},
+                        Case{"at = 4\nmode = nan\n", "sample 4 (t = 4 s)", "): it wrote NaN"}}) {
+    SCOPED_TRACE(c.keys);
+    auto chain = Build(dir, std::string("[threshold.bad]\nplugin = misbehaving_threshold\n"
+                                        "input = u\n") +
+                                c.keys);
+    try {
+      chain->Run(1);
+      ADD_FAILURE() << "no RunError";
+    } catch (const RunError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string("[threshold.bad] (plugin misbehaving_threshold) "
+                                                  "failed at ") +
+                                      c.where));
+      EXPECT_THAT(e.what(), HasSubstr(c.why));
+    }
   }
 }
 
