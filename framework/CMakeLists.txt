@@ -35,6 +35,7 @@ target_link_libraries(fdi_core PUBLIC fdi_abi PRIVATE fdi_dev_flags)
 # bench campaigns and their reports.
 add_library(fdi SHARED
   src/bench/campaign.cpp
+  src/bench/confusion.cpp
   src/bench/figures.cpp
   src/bench/output.cpp
   src/bench/report.cpp

@@ -15,6 +15,7 @@
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
 #include "fdi/export.hpp"
+#include "fdi/metrics.hpp"
 
 namespace fdi {
 
@@ -144,9 +145,32 @@ FDI_EXPORT double Quantile(std::vector<double> values, double q);
 /// Prints the comparison table as markdown.
 FDI_EXPORT void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures);
 
-/// Writes bench.md, bench.csv, bench.json, curve.csv, delays.csv, their gnuplot scripts and,
-/// when gnuplot is found, curve.png and delays.png into `folder` (which exists). Returns what
-/// it could not do (no gnuplot), or "".
+/// What one chain answered, per true fault type: episodes per fault and answer.
+struct BenchConfusion {
+  std::string chain;
+  std::vector<std::string> faults;  // rows: the fault types of its episodes, sorted
+  // Columns: the isolation labels it answered other than the four below, sorted, then
+  // "unknown", "ambiguous", "not isolated" and "missed" (ConfusionAnswer).
+  std::vector<std::string> answers;
+  std::vector<std::vector<std::int64_t>> episodes;  // episodes[fault][answer]
+};
+
+/// What a chain answered for an episode: "missed" when it was not detected, "not isolated" when
+/// it was but got no label, otherwise its isolation label (a fault, "a|b", "unknown" or
+/// "ambiguous").
+FDI_EXPORT std::string ConfusionAnswer(const EpisodeResult& episode);
+
+/// Per chain, in campaign order, from complete results: counts summed over the chain's runs, so
+/// they depend neither on the thread count nor on sharding.
+FDI_EXPORT std::vector<BenchConfusion> ComputeConfusion(const BenchResults& results);
+
+/// Prints one chain's confusion matrix as markdown: a row per fault, a column per answer.
+FDI_EXPORT void PrintConfusionTable(std::ostream& out, const BenchConfusion& confusion);
+
+/// Writes bench.md, bench.csv, bench.json, confusion.csv, curve.csv, delays.csv, the gnuplot
+/// scripts and, when gnuplot is found, curve.png, delays.png and confusion-N.png (chain N,
+/// counting from 1) into `folder` (which exists). Returns what it could not do (no gnuplot), or
+/// "".
 FDI_EXPORT std::string WriteBenchReport(const BenchResults& results,
                                         const std::filesystem::path& folder);
 

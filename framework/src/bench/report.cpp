@@ -3,13 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <iomanip>
 #include <map>
 #include <sstream>
 
 #include "bench_text.hpp"
+#include "confusion.hpp"
 #include "fdi/bench.hpp"
 #include "fdi/io.hpp"
 
@@ -19,6 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using bench_text::CsvField;
+using bench_text::Full;
+using bench_text::GnuplotString;
 using bench_text::kNaN;
 
 // `precision` significant digits; "-" for NaN.
@@ -33,24 +36,6 @@ nlohmann::json NumberOrNull(double value) {
   return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
 }
 
-std::string CsvField(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
-}
-
-// Every digit of a double; "" for NaN.
-std::string Full(double value) {
-  if (std::isnan(value)) return "";
-  char text[32];
-  std::snprintf(text, sizeof text, "%.17g", value);
-  return text;
-}
-
 std::string ShellQuote(const std::string& text) {
   std::string quoted = "'";
   for (const char c : text) {
@@ -61,15 +46,6 @@ std::string ShellQuote(const std::string& text) {
     }
   }
   return quoted + "'";
-}
-
-std::string GnuplotString(const std::string& text) {
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\';
-    quoted += c;
-  }
-  return quoted + "\"";
 }
 
 // Twelve colours that stay apart (gnuplot's default set repeats after eight).
@@ -121,18 +97,20 @@ nlohmann::json FiguresJson(const std::vector<BenchFigures>& figures) {
   return figure_array;
 }
 
-// bench.md, bench.csv and bench.json.
+// bench.md, bench.csv and bench.json: the figures, then the confusion matrices.
 void WriteTables(const BenchResults& results, const std::vector<BenchFigures>& figures,
-                 const fs::path& folder) {
+                 const std::vector<BenchConfusion>& confusion, const fs::path& folder) {
   std::ostringstream md;
   md << "# fdi bench: " << results.campaign << "\n\n" << results.runs.size() << " runs per chain";
   if (!results.target.empty()) md << "; curve and delays for `" << results.target << "`";
   md << ".\n\n";
   PrintBenchTable(md, figures);
+  md << confusion_report::Markdown(confusion);
   WriteFileAtomically(folder / "bench.md", md.str());
   WriteFileAtomically(folder / "bench.csv", BenchCsv(figures));
   nlohmann::json json = results.ToJson();
   json["figures"] = FiguresJson(figures);
+  json["confusion"] = confusion_report::Json(confusion);
   WriteFileAtomically(folder / "bench.json", json.dump(1) + "\n");
 }
 
@@ -295,17 +273,22 @@ void WriteDelays(const BenchResults& results, const ChainFigures& figures, const
   WriteFileAtomically(folder / "delays.gp", delays_gp);
 }
 
-// curve.png and delays.png from their scripts, with gnuplot; what could not be done, or "".
-std::string DrawPlots(const fs::path& folder) {
+// curve.png, delays.png and the `chains` confusion-N.png from their scripts, with gnuplot; what
+// could not be done, or "".
+std::string DrawPlots(const fs::path& folder, std::size_t chains) {
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
-    return "gnuplot is not installed: curve.png and delays.png were not drawn (the scripts "
-           "curve.gp and delays.gp are in the folder).";
+    return "gnuplot is not installed: curve.png, delays.png and confusion-N.png were not drawn "
+           "(the scripts curve.gp, delays.gp and confusion-N.gp are in the folder).";
   }
+  // One gnuplot for every confusion script: each starts with a reset.
+  std::string confusion;
+  for (std::size_t c = 1; c <= chains; ++c) confusion += " " + confusion_report::Stem(c) + ".gp";
   const std::string command =
       "cd " + ShellQuote(folder.string()) +
-      " && gnuplot curve.gp 2>gnuplot.log && gnuplot delays.gp 2>>gnuplot.log";
+      " && gnuplot curve.gp 2>gnuplot.log && gnuplot delays.gp 2>>gnuplot.log" +
+      (chains > 0 ? " && gnuplot" + confusion + " 2>>gnuplot.log" : "");
   if (std::system(command.c_str()) != 0) {
-    return "gnuplot failed on curve.gp or delays.gp (see gnuplot.log).";
+    return "gnuplot failed on curve.gp, delays.gp or confusion-N.gp (see gnuplot.log).";
   }
   std::error_code ec;
   if (fs::file_size(folder / "gnuplot.log", ec) == 0) fs::remove(folder / "gnuplot.log", ec);
@@ -332,11 +315,13 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures
 
 std::string WriteBenchReport(const BenchResults& results, const fs::path& folder) {
   const auto figures = ComputeFigures(results);
-  WriteTables(results, figures, folder);
+  const auto confusion = ComputeConfusion(results);
+  WriteTables(results, figures, confusion, folder);
   const ChainFigures chain_figures(figures, results.target);
   WriteCurve(results, chain_figures, folder);
   WriteDelays(results, chain_figures, folder);
-  return DrawPlots(folder);
+  confusion_report::Write(confusion, results.campaign, folder);
+  return DrawPlots(folder, confusion.size());
 }
 
 }  // namespace fdi
