@@ -70,7 +70,7 @@ target_compile_definitions(fdi_paper_chain_test PRIVATE FDI_SOURCE_DIR="${PROJEC
 gtest_discover_tests(fdi_paper_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 # fdi bench campaigns: figures, dummies, thread counts, shards (ship plant, linear model).
-add_executable(fdi_bench_test bench_test.cpp)
+add_executable(fdi_bench_test bench_test.cpp bench_output_test.cpp bench_confusion_test.cpp)
 target_link_libraries(fdi_bench_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_ship_propulsion_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
   fdi_two_sided_cusum_builtin fdi_never_alarm_builtin fdi_always_alarm_builtin)

@@ -1,6 +1,7 @@
 // fdi bench campaigns: the campaign file, the figures against hand computation, the dummies'
-// figures through real chains, results that do not depend on the thread count or on sharding
-// (checked against a fresh chain per run), and where the report and the shards are written.
+// figures through real chains, and results that do not depend on the thread count or on sharding
+// (checked against a fresh chain per run). Where the report and the shards are written:
+// bench_output_test.cpp; the confusion matrices: bench_confusion_test.cpp.
 
 #include "fdi/bench.hpp"
 
@@ -14,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "bench_test_support.hpp"
 #include "fdi/bench_output.hpp"
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
@@ -25,12 +27,12 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
+using test::kCusumJudge;
+using test::kFixedJudge;
+using test::Loader;
+using test::ShipChain;
+using test::WriteShipScenarios;
 using ::testing::HasSubstr;
-
-const PluginLoader& Loader() {
-  static const PluginLoader loader = PluginLoader::BuiltIn();
-  return loader;
-}
 
 // ---- Figures against hand computation -----------------------------------------------------------
 
@@ -126,44 +128,10 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
 // ---- Campaigns on the ship plant
 // -------------------------------------------------------------------
 
-// A ship chain with a linear model of the speed (fast to train), judged by fixed limits and by a
-// CUSUM, or by a dummy.
-std::string ShipChain(const fs::path& dir, const std::string& judge) {
-  return "[plant]\nplugin = ship_propulsion\nscenario = test.ini\n"
-         "[data.train]\nplugin = ship_propulsion\nscenario = train.ini\n"
-         "[train]\ndata = data.train\n"
-         "[model.speed]\nplugin = linear\ninputs = theta_m Y_m U_m[-25]\ntarget = U_m\n"
-         "output = U_hat\nfile = " +
-         (dir / "unused.json").string() +
-         "\n"
-         "[residual.speed]\nplugin = difference\nmeasured = U_m\nestimate = U_hat\noutput = r_U\n"
-         "window = 20\n" +
-         judge + "[run]\ngrace = 30\n";
-}
-
-const char* const kFixedJudge =
-    "[threshold.fixed]\nplugin = fixed_threshold\nk = 5\nresidual = r_U\n"
-    "[test.speed]\nresidual = r_U\nthreshold = threshold.fixed\nfaults = engine_gain\n";
-const char* const kCusumJudge =
-    "[detector.cusum]\nplugin = two_sided_cusum\ninput = r_U\nscale = sigma\nthreshold = 30\n"
-    "[test.speed]\nresidual = r_U\ndetector = detector.cusum\nfaults = engine_gain\n";
-
 struct ShipCampaign {
   test::TempDir dir;
   fs::path file;
 };
-
-// Random lever; a gain fault whose time the scenario fixes; the run seed draws the noise and the
-// profile.
-void WriteShipScenarios(const fs::path& dir) {
-  test::WriteText(dir / "train.ini",
-                  "[scenario]\nduration = 3000\nmode = combinator\ninitial_lever = 0.7\n"
-                  "lever = random\nlever_levels = 0.4 0.95\nlever_dwell = 200 500\nseed = 11\n");
-  test::WriteText(dir / "test.ini",
-                  "[scenario]\nduration = 1500\nmode = combinator\ninitial_lever = 0.7\n"
-                  "lever = random\nlever_levels = 0.5 0.95\nlever_dwell = 200 500\nseed = 12\n"
-                  "fault = engine_gain 700 400 -0.25\n");
-}
 
 std::unique_ptr<ShipCampaign> MakeShipCampaign(const std::string& extra_chains) {
   auto c = std::make_unique<ShipCampaign>();
@@ -251,6 +219,32 @@ TEST(Bench, ResultsDoNotDependOnThreadsOrShardsAndMatchAFreshChainPerRun) {
   EXPECT_EQ(figures[0].fault, "engine_gain");
   EXPECT_EQ(figures[0].episodes, 7);
   EXPECT_NE(serial.results[0].metrics.ToJson(), serial.results[1].metrics.ToJson());
+
+  // The confusion matrices: the same for any thread count and for the merged shards. The one
+  // test lists engine_gain alone, so each detected episode is isolated as engine_gain and the
+  // others are missed.
+  const auto confusion = ComputeConfusion(serial);
+  EXPECT_EQ(test::ConfusionText(ComputeConfusion(parallel)), test::ConfusionText(confusion));
+  EXPECT_EQ(test::ConfusionText(ComputeConfusion(merged)), test::ConfusionText(confusion));
+  ASSERT_EQ(confusion.size(), 3u);
+  for (std::size_t chain = 0; chain < confusion.size(); ++chain) {
+    const auto& m = confusion[chain];
+    std::int64_t detected = 0;
+    for (std::size_t run = 0; run < campaign.runs.size(); ++run) {
+      for (const auto& e : serial.results[chain * campaign.runs.size() + run].metrics.episodes)
+        detected += e.detected ? 1 : 0;
+    }
+    std::vector<std::string> answers{"unknown", "ambiguous", "not isolated", "missed"};
+    std::vector<std::int64_t> row{0, 0, 0, 7 - detected};
+    if (detected > 0) {
+      answers.insert(answers.begin(), "engine_gain");
+      row.insert(row.begin(), detected);
+    }
+    EXPECT_EQ(m.chain, campaign.chains[chain].name);
+    EXPECT_EQ(m.faults, std::vector<std::string>{"engine_gain"}) << m.chain;
+    EXPECT_EQ(m.answers, answers) << m.chain;
+    EXPECT_EQ(m.episodes, std::vector<std::vector<std::int64_t>>{row}) << m.chain;
+  }
 
   // A missing or repeated shard, or a shard of another campaign, is refused.
   EXPECT_THAT(
@@ -376,199 +370,6 @@ TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
   EXPECT_THAT(CampaignError(runs + "[chain.a]\nconfig = fixed.ini\nsweep = threshold.fixed.k\n"
                                    "values = 3 4 3\n"),
               HasSubstr("two chains are named a@3"));
-}
-
-// ---- Where the report and the shards go
-// --------------------------------------------------------------------
-
-TEST(BenchOutput, ParseShardReadsIOfNCountingFromOne) {
-  EXPECT_EQ(ParseShard("1/1"), std::make_pair(0, 1));
-  EXPECT_EQ(ParseShard("2/8"), std::make_pair(1, 8));
-  EXPECT_EQ(ParseShard("8/8"), std::make_pair(7, 8));
-  EXPECT_EQ(ParseShard("100000/100000"), std::make_pair(99999, 100000));
-}
-
-TEST(BenchOutput, ParseShardRefusesAnythingButIOfNWithinItsCount) {
-  for (const std::string text : {"0/2", "3/2", "2", "/2", "2/", "a/b", "1/0", "-1/2", "1/-2",
-                                 "1/2/3", "1/100001", "100001/100001", ""}) {
-    EXPECT_EQ(test::ConfigErrorOf([&] { ParseShard(text); }),
-              "--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.")
-        << text;
-  }
-}
-
-TEST(BenchOutput, DefaultNamesCountShardsFromOne) {
-  EXPECT_EQ(DefaultShardFile("ship", 0, 2), fs::path("ship.shard-1-of-2.json"));
-  EXPECT_EQ(DefaultShardFile("bench", 7, 8), fs::path("bench.shard-8-of-8.json"));
-  EXPECT_EQ(DefaultBenchFolder("ship"), fs::path("runs") / "ship");
-}
-
-TEST(BenchOutput, AScratchFolderIsItsOwnAndGoesWithEverythingInIt) {
-  fs::path kept;
-  {
-    const ScratchFolder a;
-    const ScratchFolder b;
-    kept = a.path();
-    EXPECT_NE(a.path(), b.path());
-    const std::string name = a.path().filename().string();
-    EXPECT_EQ(a.path(), fs::temp_directory_path() / name);
-    EXPECT_EQ(name.substr(0, 10), "fdi-bench-");
-    EXPECT_EQ(name.size(), 16u);
-    ASSERT_TRUE(fs::is_directory(a.path()));
-    fs::create_directories(a.path() / "training-1");
-    test::WriteText(a.path() / "training-1" / "model.json", "{}");
-  }
-  EXPECT_FALSE(fs::exists(kept));
-}
-
-// A campaign of one chain on two runs of the ship, whose model is trained first.
-struct SmallCampaign {
-  test::TempDir dir;
-  Campaign campaign;
-};
-
-std::unique_ptr<SmallCampaign> MakeSmallCampaign() {
-  auto c = std::make_unique<SmallCampaign>();
-  WriteShipScenarios(c->dir.path());
-  test::WriteText(c->dir / "fixed.ini", ShipChain(c->dir.path(), kFixedJudge));
-  test::WriteText(c->dir / "c.ini",
-                  "[campaign]\nname = small\ntrain = yes\n"
-                  "[generator]\nscenario = test.ini\nruns = 2\nbase_seed = 40\n"
-                  "[chain.fixed]\nconfig = fixed.ini\n");
-  c->campaign = Campaign::FromFile(c->dir / "c.ini", {});
-  return c;
-}
-
-// A CSV without its last column (the compute time, a measurement).
-std::string WithoutLastColumn(const std::string& csv) {
-  std::string out;
-  std::istringstream lines(csv);
-  for (std::string line; std::getline(lines, line);) out += line.substr(0, line.rfind(',')) + "\n";
-  return out;
-}
-
-std::vector<std::string> Names(const fs::path& folder) {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(folder)) {
-    names.push_back(entry.path().filename().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
-std::string RunFolderExists(const fs::path& folder) {
-  return "The run folder '" + folder.string() +
-         "' exists already; pass --force to replace it, or -o to pick another.";
-}
-
-TEST(BenchOutput, TheReportFolderIsRefusedIfItExistsUnlessForcedAndWrittenWhole) {
-  const auto c = MakeSmallCampaign();
-  const fs::path out = c->dir / "out";
-  const fs::path folder = out / "report";
-  fs::create_directories(folder);
-  test::WriteText(folder / "keep", "old");
-  std::ostringstream table;
-  EXPECT_EQ(test::ConfigErrorOf([&] {
-              RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, false, table);
-            }),
-            RunFolderExists(folder));
-  EXPECT_EQ(table.str(), "");  // refused before any run
-  EXPECT_EQ(test::ReadText(folder / "keep"), "old");
-
-  const BenchWritten written =
-      RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, true, table);
-  EXPECT_EQ(written.folder, folder);
-  // Two runs, each with its one gain fault.
-  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
-  EXPECT_EQ(Names(out), std::vector<std::string>{"report"});  // nothing left beside it
-  EXPECT_FALSE(fs::exists(folder / "keep"));
-  for (const char* file : {"bench.md", "bench.csv", "bench.json", "curve.csv", "curve.gp",
-                           "delays.csv", "delays.gp", "train.log"}) {
-    EXPECT_TRUE(fs::is_regular_file(folder / file)) << file;
-  }
-  EXPECT_EQ(written.problem.empty(), fs::exists(folder / "curve.png")) << written.problem;
-  // The model is trained into the folder's models/, and the report names it there.
-  const fs::path model = fs::absolute(folder / "models" / "training-1" / "model.speed.json");
-  EXPECT_TRUE(fs::is_regular_file(model));
-  EXPECT_FALSE(fs::exists(c->dir / "unused.json"));
-  EXPECT_EQ(test::ReadText(folder / "train.log").substr(0, 28), "training fixed (training 1)\n");
-  const auto json = nlohmann::json::parse(test::ReadText(folder / "bench.json"));
-  EXPECT_EQ(json["provenance"]["trained"][0]["file"], model.string());
-  EXPECT_THAT(json["chains"][0]["config"].get<std::string>(),
-              HasSubstr("file = " + model.string() + "\n"));
-}
-
-TEST(BenchOutput, WithoutAFolderOnlyTheTableIsPrinted) {
-  const auto c = MakeSmallCampaign();
-  std::ostringstream table;
-  const BenchWritten written =
-      RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, "", false, table);
-  EXPECT_EQ(written.folder, fs::path());
-  EXPECT_EQ(written.problem, "");
-  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
-  // Trained elsewhere than the config's model file, into a folder of its own.
-  EXPECT_FALSE(fs::exists(c->dir / "unused.json"));
-  EXPECT_EQ(Names(c->dir.path()),
-            (std::vector<std::string>{"c.ini", "fixed.ini", "test.ini", "train.ini"}));
-}
-
-TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeReport) {
-  const auto c = MakeSmallCampaign();
-  const fs::path s1 = c->dir / "s1.json", s2 = c->dir / "s2.json";
-  test::WriteText(s1, "old");
-  BenchOptions options;
-  options.shard_count = 2;
-  EXPECT_EQ(test::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, false); }),
-            "'" + s1.string() +
-                "' exists already; pass --force to replace it, or -o to pick "
-                "another.");
-  EXPECT_EQ(test::ReadText(s1), "old");
-  // Two jobs (one chain, two runs): the first shard runs job 0, the second job 1.
-  EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s1, true).jobs,
-            std::vector<std::int64_t>{0});
-  options.shard_index = 1;
-  EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s2, false).jobs,
-            std::vector<std::int64_t>{1});
-  const BenchResults read = BenchResults::FromJson(nlohmann::json::parse(test::ReadText(s2)), "s2");
-  EXPECT_EQ(read.shard_index, 1);
-  EXPECT_EQ(read.shard_count, 2);
-  EXPECT_EQ(read.jobs, std::vector<std::int64_t>{1});
-
-  std::ostringstream table;
-  const fs::path merged = c->dir / "merged";
-  const BenchWritten written =
-      MergeShardsToFolder({s2.string(), s1.string()}, merged, false, table);
-  EXPECT_EQ(written.folder, merged);
-  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
-  const fs::path whole = c->dir / "whole";
-  RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, whole, false, table);
-  EXPECT_EQ(WithoutLastColumn(test::ReadText(merged / "bench.csv")),
-            WithoutLastColumn(test::ReadText(whole / "bench.csv")));
-  for (const char* file : {"curve.csv", "delays.csv"}) {
-    EXPECT_EQ(test::ReadText(merged / file), test::ReadText(whole / file)) << file;
-  }
-  EXPECT_FALSE(fs::exists(merged / "train.log"));  // a shard keeps no training log
-
-  EXPECT_EQ(test::ConfigErrorOf([&] {
-              MergeShardsToFolder({s1.string(), s2.string()}, merged, false, table);
-            }),
-            RunFolderExists(merged));
-  EXPECT_EQ(MergeShardsToFolder({s1.string(), s2.string()}, merged, true, table).folder, merged);
-  test::WriteText(c->dir / "bad.json", "not json");
-  const std::string bad = (c->dir / "bad.json").string();
-  EXPECT_THAT(test::ErrorOf([&] {
-                MergeShardsToFolder({s1.string(), bad}, c->dir / "m2", false, table);
-              }),
-              ::testing::StartsWith(bad + ": not JSON ("));
-  EXPECT_FALSE(fs::exists(c->dir / "m2"));
-
-  // Without a folder, the merge goes to runs/<campaign> from where it runs.
-  const fs::path cwd = fs::current_path();
-  fs::current_path(c->dir.path());
-  const BenchWritten by_default = MergeShardsToFolder({s1.string(), s2.string()}, "", false, table);
-  fs::current_path(cwd);
-  EXPECT_EQ(by_default.folder, fs::path("runs") / "small");
-  EXPECT_TRUE(fs::is_regular_file(c->dir / "runs" / "small" / "bench.csv"));
 }
 
 }  // namespace

@@ -161,8 +161,9 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
   ASSERT_EQ(whole.status, 0) << whole.output;
   EXPECT_THAT(whole.output, HasSubstr("| limits@5 | bias | 5 | 5 | 5 | 1 |"));
   EXPECT_THAT(whole.output, HasSubstr("bench folder: " + (dir / "whole").string()));
-  for (const char* file : {"bench.md", "bench.csv", "bench.json", "curve.csv", "curve.gp",
-                           "delays.csv", "delays.gp", "models/training-1/model.y.json"}) {
+  for (const char* file :
+       {"bench.md", "bench.csv", "bench.json", "curve.csv", "curve.gp", "delays.csv", "delays.gp",
+        "confusion.csv", "confusion-1.gp", "confusion-4.gp", "models/training-1/model.y.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "whole" / file)) << file;
   }
   const Result again = Fdi("bench " + campaign + " -o " + (dir / "whole").string());
@@ -180,7 +181,9 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
   ASSERT_EQ(merged.status, 0) << merged.output;
   EXPECT_EQ(WithoutTimes(test::ReadText(dir / "merged/bench.csv")),
             WithoutTimes(test::ReadText(dir / "whole/bench.csv")));
-  EXPECT_EQ(test::ReadText(dir / "merged/curve.csv"), test::ReadText(dir / "whole/curve.csv"));
+  for (const char* file : {"curve.csv", "confusion.csv", "confusion-4.gp"}) {
+    EXPECT_EQ(test::ReadText(dir / "merged" / file), test::ReadText(dir / "whole" / file)) << file;
+  }
 
   const Result missing =
       Fdi("bench merge " + (dir / "s1.json").string() + " -o " + (dir / "m2").string());

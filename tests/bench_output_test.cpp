@@ -1,0 +1,231 @@
+// Where `fdi bench` writes: shard names and default folders, the scratch folder, the report
+// folder written whole, and shard files merged into the report of the unsharded run.
+
+#include "fdi/bench_output.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench_test_support.hpp"
+#include "fdi/bench.hpp"
+#include "fdi/error.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using test::kFixedJudge;
+using test::Loader;
+using test::ShipChain;
+using test::WriteShipScenarios;
+using ::testing::HasSubstr;
+
+TEST(BenchOutput, ParseShardReadsIOfNCountingFromOne) {
+  EXPECT_EQ(ParseShard("1/1"), std::make_pair(0, 1));
+  EXPECT_EQ(ParseShard("2/8"), std::make_pair(1, 8));
+  EXPECT_EQ(ParseShard("8/8"), std::make_pair(7, 8));
+  EXPECT_EQ(ParseShard("100000/100000"), std::make_pair(99999, 100000));
+}
+
+TEST(BenchOutput, ParseShardRefusesAnythingButIOfNWithinItsCount) {
+  for (const std::string text : {"0/2", "3/2", "2", "/2", "2/", "a/b", "1/0", "-1/2", "1/-2",
+                                 "1/2/3", "1/100001", "100001/100001", ""}) {
+    EXPECT_EQ(test::ConfigErrorOf([&] { ParseShard(text); }),
+              "--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.")
+        << text;
+  }
+}
+
+TEST(BenchOutput, DefaultNamesCountShardsFromOne) {
+  EXPECT_EQ(DefaultShardFile("ship", 0, 2), fs::path("ship.shard-1-of-2.json"));
+  EXPECT_EQ(DefaultShardFile("bench", 7, 8), fs::path("bench.shard-8-of-8.json"));
+  EXPECT_EQ(DefaultBenchFolder("ship"), fs::path("runs") / "ship");
+}
+
+TEST(BenchOutput, AScratchFolderIsItsOwnAndGoesWithEverythingInIt) {
+  fs::path kept;
+  {
+    const ScratchFolder a;
+    const ScratchFolder b;
+    kept = a.path();
+    EXPECT_NE(a.path(), b.path());
+    const std::string name = a.path().filename().string();
+    EXPECT_EQ(a.path(), fs::temp_directory_path() / name);
+    EXPECT_EQ(name.substr(0, 10), "fdi-bench-");
+    EXPECT_EQ(name.size(), 16u);
+    ASSERT_TRUE(fs::is_directory(a.path()));
+    fs::create_directories(a.path() / "training-1");
+    test::WriteText(a.path() / "training-1" / "model.json", "{}");
+  }
+  EXPECT_FALSE(fs::exists(kept));
+}
+
+// A campaign of one chain on two runs of the ship, whose model is trained first.
+struct SmallCampaign {
+  test::TempDir dir;
+  Campaign campaign;
+};
+
+std::unique_ptr<SmallCampaign> MakeSmallCampaign() {
+  auto c = std::make_unique<SmallCampaign>();
+  WriteShipScenarios(c->dir.path());
+  test::WriteText(c->dir / "fixed.ini", ShipChain(c->dir.path(), kFixedJudge));
+  test::WriteText(c->dir / "c.ini",
+                  "[campaign]\nname = small\ntrain = yes\n"
+                  "[generator]\nscenario = test.ini\nruns = 2\nbase_seed = 40\n"
+                  "[chain.fixed]\nconfig = fixed.ini\n");
+  c->campaign = Campaign::FromFile(c->dir / "c.ini", {});
+  return c;
+}
+
+// A CSV without its last column (the compute time, a measurement).
+std::string WithoutLastColumn(const std::string& csv) {
+  std::string out;
+  std::istringstream lines(csv);
+  for (std::string line; std::getline(lines, line);) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+std::vector<std::string> Names(const fs::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    names.push_back(entry.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string RunFolderExists(const fs::path& folder) {
+  return "The run folder '" + folder.string() +
+         "' exists already; pass --force to replace it, or -o to pick another.";
+}
+
+TEST(BenchOutput, TheReportFolderIsRefusedIfItExistsUnlessForcedAndWrittenWhole) {
+  const auto c = MakeSmallCampaign();
+  const fs::path out = c->dir / "out";
+  const fs::path folder = out / "report";
+  fs::create_directories(folder);
+  test::WriteText(folder / "keep", "old");
+  std::ostringstream table;
+  EXPECT_EQ(test::ConfigErrorOf([&] {
+              RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, false, table);
+            }),
+            RunFolderExists(folder));
+  EXPECT_EQ(table.str(), "");  // refused before any run
+  EXPECT_EQ(test::ReadText(folder / "keep"), "old");
+
+  const BenchWritten written =
+      RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, true, table);
+  EXPECT_EQ(written.folder, folder);
+  // Two runs, each with its one gain fault.
+  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
+  EXPECT_EQ(Names(out), std::vector<std::string>{"report"});  // nothing left beside it
+  EXPECT_FALSE(fs::exists(folder / "keep"));
+  for (const char* file :
+       {"bench.md", "bench.csv", "bench.json", "curve.csv", "curve.gp", "delays.csv", "delays.gp",
+        "confusion.csv", "confusion-1.gp", "train.log"}) {
+    EXPECT_TRUE(fs::is_regular_file(folder / file)) << file;
+  }
+  EXPECT_EQ(written.problem.empty(), fs::exists(folder / "curve.png")) << written.problem;
+  // The model is trained into the folder's models/, and the report names it there.
+  const fs::path model = fs::absolute(folder / "models" / "training-1" / "model.speed.json");
+  EXPECT_TRUE(fs::is_regular_file(model));
+  EXPECT_FALSE(fs::exists(c->dir / "unused.json"));
+  EXPECT_EQ(test::ReadText(folder / "train.log").substr(0, 28), "training fixed (training 1)\n");
+  const auto json = nlohmann::json::parse(test::ReadText(folder / "bench.json"));
+  EXPECT_EQ(json["provenance"]["trained"][0]["file"], model.string());
+  EXPECT_THAT(json["chains"][0]["config"].get<std::string>(),
+              HasSubstr("file = " + model.string() + "\n"));
+}
+
+TEST(BenchOutput, WithoutAFolderOnlyTheTableIsPrinted) {
+  const auto c = MakeSmallCampaign();
+  std::ostringstream table;
+  const BenchWritten written =
+      RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, "", false, table);
+  EXPECT_EQ(written.folder, fs::path());
+  EXPECT_EQ(written.problem, "");
+  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
+  // Trained elsewhere than the config's model file, into a folder of its own.
+  EXPECT_FALSE(fs::exists(c->dir / "unused.json"));
+  EXPECT_EQ(Names(c->dir.path()),
+            (std::vector<std::string>{"c.ini", "fixed.ini", "test.ini", "train.ini"}));
+}
+
+TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeReport) {
+  const auto c = MakeSmallCampaign();
+  const fs::path s1 = c->dir / "s1.json", s2 = c->dir / "s2.json";
+  test::WriteText(s1, "old");
+  BenchOptions options;
+  options.shard_count = 2;
+  EXPECT_EQ(test::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, false); }),
+            "'" + s1.string() +
+                "' exists already; pass --force to replace it, or -o to pick "
+                "another.");
+  EXPECT_EQ(test::ReadText(s1), "old");
+  // Two jobs (one chain, two runs): the first shard runs job 0, the second job 1.
+  EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s1, true).jobs,
+            std::vector<std::int64_t>{0});
+  options.shard_index = 1;
+  EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s2, false).jobs,
+            std::vector<std::int64_t>{1});
+  const BenchResults read = BenchResults::FromJson(nlohmann::json::parse(test::ReadText(s2)), "s2");
+  EXPECT_EQ(read.shard_index, 1);
+  EXPECT_EQ(read.shard_count, 2);
+  EXPECT_EQ(read.jobs, std::vector<std::int64_t>{1});
+
+  std::ostringstream table;
+  const fs::path merged = c->dir / "merged";
+  const BenchWritten written =
+      MergeShardsToFolder({s2.string(), s1.string()}, merged, false, table);
+  EXPECT_EQ(written.folder, merged);
+  EXPECT_THAT(table.str(), HasSubstr("\n| fixed | engine_gain | 2 | 2 | "));
+  const fs::path whole = c->dir / "whole";
+  RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, whole, false, table);
+  EXPECT_EQ(WithoutLastColumn(test::ReadText(merged / "bench.csv")),
+            WithoutLastColumn(test::ReadText(whole / "bench.csv")));
+  for (const char* file : {"curve.csv", "delays.csv", "confusion.csv", "confusion-1.gp"}) {
+    EXPECT_EQ(test::ReadText(merged / file), test::ReadText(whole / file)) << file;
+  }
+  const auto confusion_of = [](const fs::path& folder) {
+    const std::string md = test::ReadText(folder / "bench.md");
+    return md.substr(md.find("\n## Confusion matrices\n"));
+  };
+  EXPECT_EQ(confusion_of(merged), confusion_of(whole));
+  EXPECT_THAT(confusion_of(whole), HasSubstr("\n### fixed\n\n| fault |"));
+  EXPECT_EQ(nlohmann::json::parse(test::ReadText(merged / "bench.json"))["confusion"],
+            nlohmann::json::parse(test::ReadText(whole / "bench.json"))["confusion"]);
+  EXPECT_FALSE(fs::exists(merged / "train.log"));  // a shard keeps no training log
+
+  EXPECT_EQ(test::ConfigErrorOf([&] {
+              MergeShardsToFolder({s1.string(), s2.string()}, merged, false, table);
+            }),
+            RunFolderExists(merged));
+  EXPECT_EQ(MergeShardsToFolder({s1.string(), s2.string()}, merged, true, table).folder, merged);
+  test::WriteText(c->dir / "bad.json", "not json");
+  const std::string bad = (c->dir / "bad.json").string();
+  EXPECT_THAT(test::ErrorOf([&] {
+                MergeShardsToFolder({s1.string(), bad}, c->dir / "m2", false, table);
+              }),
+              ::testing::StartsWith(bad + ": not JSON ("));
+  EXPECT_FALSE(fs::exists(c->dir / "m2"));
+
+  // Without a folder, the merge goes to runs/<campaign> from where it runs.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(c->dir.path());
+  const BenchWritten by_default = MergeShardsToFolder({s1.string(), s2.string()}, "", false, table);
+  fs::current_path(cwd);
+  EXPECT_EQ(by_default.folder, fs::path("runs") / "small");
+  EXPECT_TRUE(fs::is_regular_file(c->dir / "runs" / "small" / "bench.csv"));
+}
+
+}  // namespace
+}  // namespace fdi
