@@ -69,7 +69,8 @@ target_include_directories(fdi_paper_chain_test PRIVATE support)
 target_compile_definitions(fdi_paper_chain_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(fdi_paper_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
-# fdi bench campaigns: figures, dummies, thread counts, shards (ship plant, linear model).
+# fdi bench campaigns: figures, confusion matrices, dummies, thread counts, shards, the report
+# folder (ship plant, linear model).
 add_executable(fdi_bench_test bench_test.cpp bench_output_test.cpp bench_confusion_test.cpp)
 target_link_libraries(fdi_bench_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_ship_propulsion_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
