@@ -175,9 +175,11 @@ threshold = 1
   const std::string events = test::ReadText(out / "run" / "events.csv");
   EXPECT_THAT(events, HasSubstr("48,48,gate_closed,decision,\n"));
   EXPECT_THAT(events, HasSubstr("51,51,gate_open,decision,\n"));
-  EXPECT_THAT(events, HasSubstr("51,51,alarm_on,test.limits,\n"));
+  // Both excursions are above hi: the alarms go up.
+  EXPECT_THAT(events, HasSubstr("51,51,alarm_on,test.limits,up\n"));
   EXPECT_THAT(events, HasSubstr("55,55,alarm_off,test.limits,\n"));
-  EXPECT_THAT(events, HasSubstr("102,102,alarm_on,test.limits,\n102,102,isolated,decision,bias\n"));
+  EXPECT_THAT(events,
+              HasSubstr("102,102,alarm_on,test.limits,up\n102,102,isolated,decision,bias\n"));
 }
 
 TEST(Chain, DelayedTapReadsTheValueThatManySamplesAgo) {
@@ -494,6 +496,39 @@ TEST(Chain, WhatAStageWritesIsCheckedAndAFaultNamesStageSampleAndTime) {
       EXPECT_THAT(e.what(), HasSubstr(c.why));
     }
   }
+}
+
+TEST(Chain, ASignedFaultExplainsOnlyAlarmsInItsDirection) {
+  test::TempDir dir;
+  WriteRecordings(dir);
+  // The bias is +0.45: the windowed residual rises above hi at k = 102.
+  for (const auto& [faults, label] : {std::pair{"bias+", "bias"}, std::pair{"bias-", "unknown"}}) {
+    SCOPED_TRACE(faults);
+    std::string config = kLimits;
+    config.replace(config.find("faults = bias"), 13, std::string("faults = ") + faults);
+    auto chain = Build(dir, config);
+    test::TempDir out;
+    RunToFolder(*chain, out / "run", false, 1);
+    const std::string events = test::ReadText(out / "run" / "events.csv");
+    EXPECT_THAT(events, HasSubstr("102,102,alarm_on,test.limits,up\n102,102,isolated,decision," +
+                                  std::string(label) + "\n"));
+  }
+}
+
+TEST(Chain, FaultListsAreChecked) {
+  test::TempDir dir;
+  WriteRecordings(dir);
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  const auto error = [&](const std::string& faults) {
+    std::string config = std::string(kCommon) + kLimits;
+    config.replace(config.find("faults = bias"), 13, "faults = " + faults);
+    return test::ConfigErrorOf(
+        [&] { Chain::Build(Config::FromText(config, "chain.ini", dir.path()), loader); });
+  };
+  EXPECT_THAT(error("+"), HasSubstr("[test.limits] faults: '+' is not a fault name, optionally "
+                                    "followed by one + or -."));
+  EXPECT_THAT(error("bias+-"), HasSubstr("'bias+-' is not a fault name"));
+  EXPECT_THAT(error("bias bias-"), HasSubstr("[test.limits] lists fault 'bias' twice."));
 }
 
 }  // namespace

@@ -41,6 +41,7 @@ class Glr final : public detail::MeanChangeDetector {
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
         g_out_(DeclareOutput(section() + ".g")),
+        direction_out_(DeclareDirection()),
         ring_(window_, 0.0),
         inv_n_(window_) {
     for (std::size_t n = 1; n <= window_; ++n) inv_n_[n - 1] = 1.0 / static_cast<double>(n);
@@ -69,15 +70,21 @@ class Glr final : public detail::MeanChangeDetector {
     // S_n over the last n samples, newest first: n = 1 is ring_[next_ - 1].
     double sum = 0.0;
     double best = 0.0;
+    double best_sum = 0.0;  // its sign is the direction of the most likely change
     std::size_t i = next_;
     for (std::size_t n = 0; n < count_; ++n) {
       i = (i == 0 ? window_ : i) - 1;
       sum += ring_[i];
-      best = std::max(best, sum * sum * inv_n_[n]);
+      const double score = sum * sum * inv_n_[n];
+      if (score > best) {
+        best = score;
+        best_sum = sum;
+      }
     }
     const double g = best * inv_two_variance_;
     out[g_out_] = g;
     const bool active = g > threshold_;
+    if (active) out[direction_out_] = best_sum > 0.0 ? 1.0 : -1.0;
     if (active && restart_) DoReset();
     return active;
   }
@@ -86,6 +93,7 @@ class Glr final : public detail::MeanChangeDetector {
   double threshold_;
   bool restart_;
   OutputSlot g_out_;
+  OutputSlot direction_out_;
   double inv_two_variance_ = 0.0;
   // Run state: the last min(W, N_k) values of x - mu0, in a ring whose next slot is next_.
   std::vector<double> ring_;

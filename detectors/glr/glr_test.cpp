@@ -77,9 +77,10 @@ std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::u
 
 TEST(Glr, DeclaresActiveAndG) {
   const auto d = MakeGlr("target = 0\nsigma = 1\n");
-  ASSERT_EQ(d->outputs().size(), 2u);
+  ASSERT_EQ(d->outputs().size(), 3u);
   EXPECT_EQ(d->outputs()[0].name, "detector.g.active");
   EXPECT_EQ(d->outputs()[1].name, "detector.g.g");
+  EXPECT_EQ(d->outputs()[2].name, "detector.g.direction");
   ASSERT_EQ(d->inputs().size(), 1u);
   EXPECT_EQ(d->inputs()[0], (ChannelRef{"r", 0}));
 }
@@ -138,6 +139,13 @@ TEST(Glr, DownwardStepIsDetectedAfterTheComputedDelay) {
   // d = -3, sigma = 2 around mu0 = 10: g = 9 j / 8 = 1.125 j, above 10 first at j = 9.
   const auto d = MakeGlr("target = 10\nsigma = 2\nthreshold = 10\n");
   EXPECT_EQ(FirstAlarmAfterStep(*d, 10.0, -3.0), 9);
+}
+
+TEST(Glr, DirectionIsTheSignOfTheMostLikelyChange) {
+  const auto up = MakeGlr("target = 0\nsigma = 0.5\nthreshold = 10\n");
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*up, 0.0, 0.8), 1.0);
+  const auto down = MakeGlr("target = 10\nsigma = 2\nthreshold = 10\n");
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*down, 10.0, -3.0), -1.0);
 }
 
 TEST(Glr, StepTheWindowCannotAccumulateIsNeverDetected) {

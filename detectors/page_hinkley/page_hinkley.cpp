@@ -42,7 +42,8 @@ class PageHinkley final : public detail::MeanChangeDetector {
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
         ph_pos_out_(DeclareOutput(section() + ".ph_pos")),
-        ph_neg_out_(DeclareOutput(section() + ".ph_neg")) {
+        ph_neg_out_(DeclareOutput(section() + ".ph_neg")),
+        direction_out_(DeclareDirection()) {
     if (!needs_calibration()) DoCalibrated();
   }
 
@@ -78,6 +79,7 @@ class PageHinkley final : public detail::MeanChangeDetector {
     out[ph_pos_out_] = ph_pos_;
     out[ph_neg_out_] = ph_neg_;
     const bool active = std::max(ph_pos_, ph_neg_) > lambda_;
+    if (active) out[direction_out_] = ph_pos_ > lambda_ ? 1.0 : -1.0;
     if (active && restart_) DoReset();
     return active;
   }
@@ -87,6 +89,7 @@ class PageHinkley final : public detail::MeanChangeDetector {
   bool restart_;
   OutputSlot ph_pos_out_;
   OutputSlot ph_neg_out_;
+  OutputSlot direction_out_;
   double delta_abs_ = 0.0;
   double lambda_ = 0.0;
   // Run state: whether a sample was seen since Reset, and ph+_k, ph-_k.

@@ -38,11 +38,12 @@ struct Out {
   double flag;  // out[0], written by the base
   double ph_pos;
   double ph_neg;
+  double direction;
 };
 
 Out Update(ChangeDetector& d, double x) {
   const ::fdi::test::DetectorStep s = ::fdi::test::UpdateOne(d, x);
-  return {s.active, s.out[0], s.out[1], s.out[2]};
+  return {s.active, s.out[0], s.out[1], s.out[2], s.out[3]};
 }
 
 // The definition, the long way: the cumulative sums U_k = sum (x_i - mu0 - delta) and
@@ -89,10 +90,11 @@ std::vector<double> ShiftedNoise(std::size_t n, double mu0, double sigma, std::u
 
 TEST(PageHinkley, DeclaresActiveAndBothStatistics) {
   const auto d = MakePh("target = 0\n");
-  ASSERT_EQ(d->outputs().size(), 3u);
+  ASSERT_EQ(d->outputs().size(), 4u);
   EXPECT_EQ(d->outputs()[0].name, "detector.p.active");
   EXPECT_EQ(d->outputs()[1].name, "detector.p.ph_pos");
   EXPECT_EQ(d->outputs()[2].name, "detector.p.ph_neg");
+  EXPECT_EQ(d->outputs()[3].name, "detector.p.direction");
   ASSERT_EQ(d->inputs().size(), 1u);
   EXPECT_EQ(d->inputs()[0], (ChannelRef{"r", 0}));
 }
@@ -111,9 +113,15 @@ TEST(PageHinkley, StatisticsMatchTheirDefinition) {
     ASSERT_NEAR(o.ph_neg, ref.neg, 1e-9) << "sample " << k;
     ASSERT_EQ(o.active, expected) << "sample " << k;
     ASSERT_EQ(o.flag, expected ? 1.0 : 0.0);
+    ASSERT_EQ(o.direction, !expected ? 0.0 : ref.pos > ref.lambda ? 1.0 : -1.0) << "sample " << k;
     alarms += expected ? 1 : 0;
   }
   EXPECT_GT(alarms, 0);
+}
+
+TEST(PageHinkley, DirectionTellsTheWayOfTheChange) {
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*MakePh("target = 0\n"), 0.0, 2.0), 1.0);
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*MakePh("target = 0\n"), 0.0, -2.0), -1.0);
 }
 
 TEST(PageHinkley, RestartMatchesTheDefinitionStartedOver) {

@@ -32,7 +32,8 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
         g_pos_out_(DeclareOutput(section() + ".g_pos")),
-        g_neg_out_(DeclareOutput(section() + ".g_neg")) {
+        g_neg_out_(DeclareOutput(section() + ".g_neg")),
+        direction_out_(DeclareDirection()) {
     if (!needs_calibration()) DoCalibrated();
   }
 
@@ -56,6 +57,7 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
     out[g_pos_out_] = g_pos_;
     out[g_neg_out_] = g_neg_;
     const bool active = std::max(g_pos_, g_neg_) > h_;
+    if (active) out[direction_out_] = g_pos_ > h_ ? 1.0 : -1.0;
     if (active && restart_) DoReset();
     return active;
   }
@@ -65,6 +67,7 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
   bool restart_;
   OutputSlot g_pos_out_;
   OutputSlot g_neg_out_;
+  OutputSlot direction_out_;
   double nu_ = 0.0;
   double h_ = 0.0;
   double g_pos_ = 0.0;

@@ -35,11 +35,12 @@ struct Out {
   double flag;  // out[0], written by the base
   double g_pos;
   double g_neg;
+  double direction;
 };
 
 Out Update(ChangeDetector& d, double x) {
   const ::fdi::test::DetectorStep s = ::fdi::test::UpdateOne(d, x);
-  return {s.active, s.out[0], s.out[1], s.out[2]};
+  return {s.active, s.out[0], s.out[1], s.out[2], s.out[3]};
 }
 
 // Page's two-sided CUSUM as in Basseville and Nikiforov (1993), sect. 2.2.
@@ -55,10 +56,11 @@ struct ReferenceCusum {
 
 TEST(TwoSidedCusum, DeclaresActiveAndBothSums) {
   const auto d = MakeCusum("target = 0\n");
-  ASSERT_EQ(d->outputs().size(), 3u);
+  ASSERT_EQ(d->outputs().size(), 4u);
   EXPECT_EQ(d->outputs()[0].name, "detector.c.active");
   EXPECT_EQ(d->outputs()[1].name, "detector.c.g_pos");
   EXPECT_EQ(d->outputs()[2].name, "detector.c.g_neg");
+  EXPECT_EQ(d->outputs()[3].name, "detector.c.direction");
   ASSERT_EQ(d->inputs().size(), 1u);
   EXPECT_EQ(d->inputs()[0], (ChannelRef{"r", 0}));
 }
@@ -81,9 +83,16 @@ TEST(TwoSidedCusum, RecursionMatchesReference) {
     ASSERT_NEAR(o.g_neg, ref.gn, 1e-12) << "sample " << k;
     ASSERT_EQ(o.active, expected) << "sample " << k;
     ASSERT_EQ(o.flag, expected ? 1.0 : 0.0);
+    // Up when g+ crossed h, down when g- did; 0 while inactive.
+    ASSERT_EQ(o.direction, !expected ? 0.0 : ref.gp > ref.h ? 1.0 : -1.0) << "sample " << k;
     alarms += expected ? 1 : 0;
   }
   EXPECT_GT(alarms, 0);
+}
+
+TEST(TwoSidedCusum, DirectionTellsTheWayOfTheChange) {
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*MakeCusum("target = 0\n"), 0.0, 2.0), 1.0);
+  EXPECT_EQ(::fdi::test::DirectionAfterStep(*MakeCusum("target = 0\n"), 0.0, -2.0), -1.0);
 }
 
 TEST(TwoSidedCusum, RecursionWithRestartMatchesReference) {

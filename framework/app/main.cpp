@@ -192,7 +192,7 @@ int Check(const std::vector<std::string>& args) {
       for (const auto& g : t.gates) std::cout << " " << g;
     }
     std::cout << ", indicates";
-    for (const auto& f : t.faults) std::cout << " " << f;
+    for (const auto& f : fdi::SignedFaults(t)) std::cout << " " << f;
     if (t.faults.empty()) std::cout << " (no fault listed)";
     std::cout << "\n";
   }

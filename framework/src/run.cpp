@@ -43,7 +43,8 @@ nlohmann::json MakeSummary(const Chain& chain, const RunResult& result) {
                      {"threshold", t.threshold},
                      {"detector", t.detector},
                      {"gates", t.gates},
-                     {"faults", t.faults}});
+                     {"faults", SignedFaults(t)},
+                     {"hold", t.hold}});
   }
   summary["tests"] = std::move(tests);
   summary["fdi_version"] = FDI_VERSION;

@@ -263,7 +263,15 @@ bool ChangeDetector::Update(std::span<const double> in, std::span<double> out) {
   FDI_DEMAND(!needs_calibration(), "the chain calibrates a stage before it runs it");
   const bool active = DoUpdate(in, out);
   out[0] = active ? 1.0 : 0.0;
+  if (direction_ != 0 && !active) out[direction_] = 0.0;
   return active;
+}
+
+OutputSlot ChangeDetector::DeclareDirection() {
+  FDI_DEMAND(direction_ == 0, "a detector declares its direction once");
+  const OutputSlot slot = DeclareOutput(section() + std::string(kDirectionSuffix));
+  direction_ = slot.index();
+  return slot;
 }
 
 }  // namespace fdi

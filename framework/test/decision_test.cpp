@@ -23,14 +23,22 @@ JudgedTest Listing(std::vector<std::string> faults) {
   return t;
 }
 
+// A test listing faults with the directions they expect (+1 up, -1 down, 0 either).
+JudgedTest Signed(std::vector<std::string> faults, std::vector<int> signs) {
+  JudgedTest t = Listing(std::move(faults));
+  t.spec.signs = std::move(signs);
+  return t;
+}
+
 std::uint64_t Bits(std::initializer_list<int> tests) {
   std::uint64_t pattern = 0;
   for (const int i : tests) pattern |= std::uint64_t{1} << i;
   return pattern;
 }
 
-std::string Label(const Decision& d, std::uint64_t pattern) {
-  const int label = d.Isolate(pattern);
+std::string Label(const Decision& d, std::uint64_t pattern, std::uint64_t up = 0,
+                  std::uint64_t down = 0) {
+  const int label = d.Isolate(pattern, up, down);
   return label < 0 ? "none" : d.labels()[static_cast<std::size_t>(label)];
 }
 
@@ -69,8 +77,24 @@ TEST(DecisionIsolation, FaultsWithEqualSignaturesShareALabel) {
   EXPECT_EQ(Label(shared, Bits({0, 1})), "p|q");
 }
 
+TEST(DecisionIsolation, SignsTellApartFaultsThatSetOffTheSameTests) {
+  // high and low both set off tests 0 and 1, in opposite directions; `level` only test 0, either
+  // way.
+  const Decision d({Signed({"high", "low", "level"}, {1, -1, 0}), Signed({"high", "low"}, {-1, 1})},
+                   9);
+  EXPECT_EQ(Label(d, Bits({0, 1}), Bits({0}), Bits({1})), "high");
+  EXPECT_EQ(Label(d, Bits({0, 1}), Bits({1}), Bits({0})), "low");
+  EXPECT_EQ(Label(d, Bits({0, 1}), Bits({0, 1}), 0), "unknown");  // each fault needs one down
+  EXPECT_EQ(Label(d, Bits({0, 1})), "ambiguous");                 // no direction told: both fit
+  EXPECT_EQ(Label(d, Bits({0}), Bits({0})), "level");             // fewer tests than high
+  EXPECT_EQ(Label(d, Bits({1}), 0, Bits({1})), "high");           // low would go up on test 1
+  // Equal tests but other signs are other classes; written back with their signs.
+  EXPECT_EQ(d.labels(), (std::vector<std::string>{"level", "high", "low", "unknown", "ambiguous"}));
+  EXPECT_EQ(SignedFaults(d.tests()[0].spec), (std::vector<std::string>{"high+", "low-", "level"}));
+}
+
 // Bus channels of the judging tests.
-enum : int { kT, kR, kLo, kHi, kActive, kGate, kAlarm0, kAlarm1, kBlind, kChannels };
+enum : int { kT, kR, kLo, kHi, kActive, kGate, kAlarm0, kAlarm1, kBlind, kDirection, kChannels };
 
 // Test 0: residual r against the limits of threshold stage 0, gated by `gate`.
 // Test 1: the detector whose `active` channel is kActive.
@@ -146,12 +170,12 @@ TEST(DecisionJudging, ThresholdsJudgeAtEvaluationsAndNotAfterAClosedGate) {
   // list it, g with fewer tests.
   EXPECT_EQ(test::ReadText(dir / "events.csv"),
             "sample,t,event,source,detail\n"
-            "2,2,alarm_on,test.limits,\n"
+            "2,2,alarm_on,test.limits,up\n"
             "2,2,isolated,decision,f\n"
             "4,4,alarm_off,test.limits,\n"
             "5,5,gate_closed,decision,\n"
             "6,6,gate_open,decision,\n"
-            "7,7,alarm_on,test.limits,\n"
+            "7,7,alarm_on,test.limits,up\n"
             "7,7,isolated,decision,f\n"
             "8,8,alarm_off,test.limits,\n"
             "8,8,alarm_on,test.cusum,\n"
@@ -175,6 +199,86 @@ TEST(DecisionJudging, ResetForgetsTheRunState) {
   const int isolated = d.Judge(1, 1.0, bus, yes, false, nullptr).isolated;
   ASSERT_GE(isolated, 0);
   EXPECT_EQ(d.labels()[static_cast<std::size_t>(isolated)], "f");
+}
+
+TEST(DecisionJudging, AlarmsTakeTheDirectionOfTheirCause) {
+  // test.limits: `f` when it goes down; test.cusum: `g` when it goes up, read from its
+  // detector's direction channel.
+  JudgedTest limits;
+  limits.spec = {"test.limits", "r", "threshold.t", "", {}, {"f"}, {-1}};
+  limits.residual = kR;
+  limits.threshold = 0;
+  limits.lo = kLo;
+  limits.hi = kHi;
+  limits.alarm_channel = kAlarm0;
+  JudgedTest cusum;
+  cusum.spec = {"test.cusum", "r", "", "detector.c", {}, {"g"}, {1}};
+  cusum.detector = kActive;
+  cusum.direction = kDirection;
+  cusum.alarm_channel = kAlarm1;
+  Decision d({limits, cusum}, kBlind);
+  d.Reset();
+  test::TempDir dir;
+  std::vector<double> bus(kChannels, 0.0);
+  bus[kLo] = -1.0;
+  bus[kHi] = 1.0;
+  const std::vector<char> yes = {1};
+  std::vector<std::string> isolated;
+  {
+    EventWriter events(dir / "events.csv");
+    const auto judge = [&](std::int64_t k) {
+      const int label = d.Judge(k, static_cast<double>(k), bus, yes, false, &events).isolated;
+      isolated.push_back(label < 0 ? "none" : d.labels()[static_cast<std::size_t>(label)]);
+    };
+    bus[kR] = -5.0;  // 0: below lo: down, as f expects
+    judge(0);
+    bus[kR] = 5.0;  // 1: above hi: up, which f does not do
+    judge(1);
+    bus[kR] = 0.0;  // 2: the detector rises
+    bus[kActive] = 1.0;
+    bus[kDirection] = 1.0;
+    judge(2);
+    bus[kDirection] = -1.0;  // 3: it falls, which g does not do
+    judge(3);
+    events.Close();
+  }
+  EXPECT_EQ(isolated, (std::vector<std::string>{"f", "unknown", "g", "unknown"}));
+  EXPECT_EQ(test::ReadText(dir / "events.csv"),
+            "sample,t,event,source,detail\n"
+            "0,0,alarm_on,test.limits,down\n"
+            "0,0,isolated,decision,f\n"
+            "1,1,isolated,decision,unknown\n"
+            "2,2,alarm_off,test.limits,\n"
+            "2,2,alarm_on,test.cusum,up\n"
+            "2,2,isolated,decision,g\n"
+            "3,3,isolated,decision,unknown\n");
+}
+
+TEST(DecisionJudging, AHeldAlarmStaysOnAfterItsCauseUntilAGateCloses) {
+  JudgedTest cusum;
+  cusum.spec.section = "test.cusum";
+  cusum.detector = kActive;
+  cusum.gates = {kGate};
+  cusum.alarm_channel = kAlarm1;
+  cusum.hold_samples = 3;
+  Decision d({cusum}, kBlind);
+  std::vector<double> bus(kChannels, 0.0);
+  const std::vector<char> none;
+  // k:       0  1  2  3  4  5  6  7  8  9
+  // active:  0  1  0  0  0  0  1  0  0  0
+  // gate:    0  0  0  0  0  0  0  0  1  0
+  // alarm:   0  1  1  1  1  0  1  1  0  0   (held 3 samples; the closed gate ends the hold)
+  const std::vector<int> active = {0, 1, 0, 0, 0, 0, 1, 0, 0, 0};
+  const std::vector<int> gate = {0, 0, 0, 0, 0, 0, 0, 0, 1, 0};
+  const std::vector<int> expected = {0, 1, 1, 1, 1, 0, 1, 1, 0, 0};
+  for (std::size_t k = 0; k < active.size(); ++k) {
+    bus[kActive] = active[k];
+    bus[kGate] = gate[k];
+    const bool alarm =
+        d.Judge(static_cast<std::int64_t>(k), static_cast<double>(k), bus, none, false, nullptr)
+            .alarm;
+    EXPECT_EQ(alarm, expected[k] == 1) << "k = " << k;
+  }
 }
 
 }  // namespace

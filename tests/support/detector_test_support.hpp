@@ -86,6 +86,26 @@ inline int FirstAlarmAfterStep(ChangeDetector& d, double mu0, double step, int b
   return -1;
 }
 
+/// What `d`'s `<section>.direction` channel reads at the first active sample after a step of
+/// `step` from 100 samples at mu0 (NaN if it never turns active, or the channel is not 0 before).
+inline double DirectionAfterStep(ChangeDetector& d, double mu0, double step) {
+  std::size_t slot = 0;
+  for (std::size_t o = 0; o < d.outputs().size(); ++o) {
+    if (d.outputs()[o].name == d.section() + ".direction") slot = o;
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (slot == 0) return nan;
+  for (int k = 0; k < 100; ++k) {
+    if (UpdateOne(d, mu0).out[slot] != 0.0) return nan;
+  }
+  for (int j = 1; j <= 1000; ++j) {
+    const DetectorStep s = UpdateOne(d, mu0 + step);
+    if (s.active) return s.out[slot];
+    if (s.out[slot] != 0.0) return nan;
+  }
+  return nan;
+}
+
 /// Checks that `d` is active at each of the samples j = from..to, all equal to x.
 inline void ExpectActiveOnSamples(ChangeDetector& d, double x, int from, int to) {
   for (int j = from; j <= to; ++j) ASSERT_TRUE(UpdateOne(d, x).active) << j;

@@ -293,6 +293,9 @@ class FDI_EXPORT Threshold : public Stage {
   Limits limits_;
 };
 
+/// The suffix of a change detector's direction channel (see ChangeDetector::DeclareDirection).
+inline constexpr std::string_view kDirectionSuffix = ".direction";
+
 /// A change detector on any channels (PAPER.md eq. 12-16, or a CUSUM on a residual). The base
 /// declares output 0, `<section>.active`, and writes it (1 while a change is detected); DoUpdate
 /// returns that state and fills the plugin's own outputs (its statistic) at the slots
@@ -304,9 +307,14 @@ class FDI_EXPORT ChangeDetector : public Stage {
 
  protected:
   explicit ChangeDetector(const Params& params);
+  /// Declares `<section>.direction`, which tells the decision which way the change went: the
+  /// detector writes +1 (up) or -1 (down) there while active; the base writes 0 otherwise.
+  OutputSlot DeclareDirection();
 
  private:
   virtual bool DoUpdate(std::span<const double> in, std::span<double> out) = 0;
+
+  std::size_t direction_ = 0;  // the direction's slot, 0 when not declared
 };
 
 }  // namespace fdi

@@ -57,7 +57,8 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   impl->resolved.push_back(impl->run_params);
   impl->training.emplace(config, loader, chain::StagesOf(impl->slots), impl->sample_period,
                          impl->resolved);
-  impl->decision = chain::MakeDecision(config, impl->slots, impl->main, impl->resolved);
+  impl->decision =
+      chain::MakeDecision(config, impl->slots, impl->main, impl->sample_period, impl->resolved);
   for (const auto& t : impl->decision->tests()) impl->test_specs.push_back(t.spec);
   impl->evaluated.assign(impl->slots.size(), 0);
   return std::unique_ptr<Chain>(new Chain(std::move(impl)));

@@ -1,5 +1,8 @@
 #include "residual_tests.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "fdi/error.hpp"
 #include "sections.hpp"
 
@@ -28,15 +31,35 @@ int SlotOf(const std::vector<Slot>& slots, const std::string& section, Role role
   throw ConfigError(who + " names [" + section + "], which is not a section of this config.");
 }
 
+// `faults = a+ b- c`: names and the direction each expects (+1, -1, 0 for either).
+void ReadFaults(const Params& params, const std::string& who, TestSpec& spec) {
+  for (std::string token : params.GetList("faults")) {
+    const char last = token.back();
+    const int sign = last == '+' ? 1 : last == '-' ? -1 : 0;
+    if (sign != 0) token.pop_back();
+    if (token.empty() || token.back() == '+' || token.back() == '-') {
+      throw ConfigError(who + " faults: '" + token + std::string(1, last) +
+                        "' is not a fault name, optionally followed by one + or -.");
+    }
+    if (std::find(spec.faults.begin(), spec.faults.end(), token) != spec.faults.end()) {
+      throw ConfigError(who + " lists fault '" + token + "' twice.");
+    }
+    spec.faults.push_back(token);
+    spec.signs.push_back(sign);
+  }
+}
+
 JudgedTest ResolveTest(const Params& params, const std::string& section, const std::string& who,
-                       const std::vector<Slot>& slots, const Wiring& w) {
+                       const std::vector<Slot>& slots, const Wiring& w, double sample_period) {
   JudgedTest t;
   t.spec.section = section;
   t.spec.residual = params.GetString("residual");
   t.spec.threshold = params.Has("threshold") ? params.GetString("threshold") : "";
   t.spec.detector = params.Has("detector") ? params.GetString("detector") : "";
   t.spec.gates = params.GetList("gates");
-  t.spec.faults = params.GetList("faults");
+  ReadFaults(params, who, t.spec);
+  t.spec.hold = params.GetDouble("hold");
+  t.hold_samples = static_cast<std::int64_t>(std::llround(t.spec.hold / sample_period));
   t.residual = w.channels.Find(t.spec.residual);
   if (t.residual < 0) {
     throw ConfigError(who + " judges residual channel '" + t.spec.residual +
@@ -55,6 +78,7 @@ JudgedTest ResolveTest(const Params& params, const std::string& section, const s
   } else {
     const int s = SlotOf(slots, t.spec.detector, Role::kChangeDetector, who);
     t.detector = w.out_begin[static_cast<std::size_t>(s)];
+    t.direction = w.channels.Find(t.spec.detector + std::string(kDirectionSuffix));
   }
   for (const auto& gate : t.spec.gates) {
     const int s = SlotOf(slots, gate, Role::kChangeDetector, who);
@@ -66,15 +90,15 @@ JudgedTest ResolveTest(const Params& params, const std::string& section, const s
 }  // namespace
 
 Decision MakeDecision(const Config& config, const std::vector<Slot>& slots, Wiring& w,
-                      std::vector<Params>& resolved) {
+                      double sample_period, std::vector<Params>& resolved) {
   const auto sections = config.SectionsWithPrefix("test");
   if (sections.size() > 64) throw ConfigError(config.name() + ": more than 64 tests.");
   std::vector<JudgedTest> tests;
   for (const auto& section : sections) {
     Params params = Resolve(config, section, TestSchema(), "", {});
     resolved.push_back(params);
-    tests.push_back(
-        ResolveTest(params, section, config.Origin(section) + ": [" + section + "]", slots, w));
+    tests.push_back(ResolveTest(params, section, config.Origin(section) + ": [" + section + "]",
+                                slots, w, sample_period));
   }
   // A test judges what the plant and the stages write, never another test's alarm.
   for (auto& t : tests) {

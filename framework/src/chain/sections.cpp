@@ -95,7 +95,12 @@ const ParamSchema& TestSchema() {
                "A [detector.NAME] section run on the residual whose state is the alarm");
     s.Add("gates", ParamType::kList, "", "",
           "[detector.NAME] sections on the inputs: the test is suspended while any is active");
-    s.Add("faults", ParamType::kList, "", "", "The faults this test indicates (its signature)");
+    s.Add("faults", ParamType::kList, "", "",
+          "The faults this test indicates (its signature); `name+` or `name-` when the fault "
+          "sets the alarm off upwards (above the limits, a detector's rise) or downwards only");
+    s.Add("hold", 0.0, "s",
+          "The alarm stays on this long after its cause has gone, so one excursion is one alarm")
+        .Min(0.0);
   });
 }
 
