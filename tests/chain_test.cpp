@@ -350,7 +350,7 @@ TEST(Chain, AnUntrainedModelWithoutFileTellsToTrain) {
 
 // The events of kLimits plus a second test, `wide` (band 0.3), on the same residual, listing
 // `wide_faults`.
-std::string EventsWithWideTest(const std::string& wide_faults) {
+std::string EventsWithWideTest(const std::string& wide_faults, const std::string& extra = "") {
   test::TempDir dir;
   WriteRecordings(dir);
   auto chain = Build(dir, std::string(kLimits) + R"(
@@ -362,7 +362,8 @@ hi = 0.3
 [test.wide]
 residual = r
 threshold = threshold.wide
-faults = )" + wide_faults + "\n");
+faults = )" + wide_faults + "\n" +
+                              extra);
   test::TempDir out;
   RunToFolder(*chain, out / "run", false, 1);
   return test::ReadText(out / "run" / "events.csv");
@@ -389,6 +390,25 @@ TEST(Chain, AnAlarmPatternNoFaultExplainsIsIsolatedAsUnknown) {
   // Fault: 0.27 at k = 102 sets off limits alone (bias); 0.36 at 103 adds wide: unknown.
   EXPECT_THAT(events, HasSubstr("102,102,isolated,decision,bias\n"));
   EXPECT_THAT(events, HasSubstr("103,103,isolated,decision,unknown\n"));
+}
+
+TEST(Chain, AnIsolationWindowIsolatesOnTheAlarmsOfItsWholeSpan) {
+  // As above, but isolated 5 s after the first alarm: the fault's limits alarm (102) and wide's
+  // (103) are judged together, so the early `bias` of 102 is not given.
+  const std::string events = EventsWithWideTest("spike", "\n[decision]\nisolation_window = 5\n");
+  EXPECT_THAT(events, HasSubstr("55,55,isolated,decision,unknown\n"));
+  EXPECT_THAT(events, HasSubstr("107,107,isolated,decision,unknown\n"));
+  EXPECT_THAT(events, ::testing::Not(HasSubstr("isolated,decision,bias")));
+  test::TempDir dir;
+  WriteRecordings(dir);
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  EXPECT_THAT(test::ConfigErrorOf([&] {
+                Chain::Build(Config::FromText(std::string(kCommon) + kLimits +
+                                                  "[decision]\nisolation_windw = 5\n",
+                                              "chain.ini", dir.path()),
+                             loader);
+              }),
+              HasSubstr("has no key 'isolation_windw'"));
 }
 
 // The chain of kCommon + kLimits written in code, key by key.

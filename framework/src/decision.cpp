@@ -18,8 +18,11 @@ std::vector<std::string> SignedFaults(const TestSpec& spec) {
   return written;
 }
 
-Decision::Decision(std::vector<JudgedTest> tests, int blind_channel)
-    : tests_(std::move(tests)), blind_channel_(blind_channel), state_(tests_.size()) {
+Decision::Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window)
+    : tests_(std::move(tests)),
+      blind_channel_(blind_channel),
+      window_(isolation_window),
+      state_(tests_.size()) {
   FDI_DEMAND(tests_.size() <= 64, "a decision judges at most 64 tests");
   // Each fault's signature: the tests that list it, with the direction each expects.
   std::vector<std::string> faults;
@@ -75,6 +78,27 @@ void Decision::Reset() {
   was_isolated_ = -1;
   last_pattern_ = {};
   last_isolated_ = -1;
+  window_open_ = false;
+  seen_ = {};
+}
+
+const Decision::Signature& Decision::Windowed(std::int64_t k, const Signature& now) {
+  static const Signature kNone;
+  if (window_ == 0) return now;
+  if (now.tests != 0) {
+    if (!window_open_) {
+      window_open_ = true;
+      opened_at_ = k;
+      seen_ = {};
+    }
+    last_alarm_ = k;
+    seen_.tests |= now.tests;
+    seen_.up |= now.up;
+    seen_.down |= now.down;
+  } else if (window_open_ && k - last_alarm_ > window_) {
+    window_open_ = false;
+  }
+  return window_open_ && k - opened_at_ >= window_ ? seen_ : kNone;
 }
 
 std::pair<bool, int> Decision::Cause(std::size_t i, std::span<const double> bus,
@@ -138,9 +162,10 @@ Decision::Verdict Decision::Judge(std::int64_t k, double t, std::span<double> bu
       if (state.direction < 0) pattern.down |= bit;
     }
   }
-  if (pattern != last_pattern_) {
-    last_pattern_ = pattern;
-    last_isolated_ = Isolate(pattern.tests, pattern.up, pattern.down);
+  const Signature& judged = Windowed(k, pattern);
+  if (judged != last_pattern_) {
+    last_pattern_ = judged;
+    last_isolated_ = Isolate(judged.tests, judged.up, judged.down);
   }
   verdict.alarm = pattern.tests != 0;
   verdict.isolated = last_isolated_;

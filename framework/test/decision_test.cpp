@@ -281,5 +281,37 @@ TEST(DecisionJudging, AHeldAlarmStaysOnAfterItsCauseUntilAGateCloses) {
   }
 }
 
+TEST(DecisionJudging, AnIsolationWindowIsolatesOnEverythingSeenSinceTheFirstAlarm) {
+  // a lists test 0 alone, b tests 0 and 1. Window: 3 samples.
+  JudgedTest t0, t1;
+  t0.spec = {"test.0", "", "", "detector.0", {}, {"a", "b"}, {}};
+  t0.detector = kActive;
+  t0.alarm_channel = kAlarm0;
+  t1.spec = {"test.1", "", "", "detector.1", {}, {"b"}, {}};
+  t1.detector = kGate;  // any channel will do as the second detector's `active`
+  t1.alarm_channel = kAlarm1;
+  Decision d({t0, t1}, kBlind, 3);
+  std::vector<double> bus(kChannels, 0.0);
+  // k:      0  1  2  3  4  5  6  7  8  9 10 11
+  // test 0: 1  1  1  .  .  .  .  .  .  .  .  .
+  // test 1: .  1  .  .  .  .  .  1  .  .  .  .
+  // The first window opens at 0 and isolates at 3 on tests {0, 1}: b (without the window, k = 0
+  // would say a). It closes at 6, more than 3 samples after the last alarm (2). The second opens
+  // at 7 and isolates at 10 on test 1: b; it closes at 11.
+  const std::vector<int> on0 = {1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  const std::vector<int> on1 = {0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0};
+  const std::vector<std::string> expected = {"none", "none", "none", "b",    "b", "b",
+                                             "none", "none", "none", "none", "b", "none"};
+  for (std::size_t k = 0; k < on0.size(); ++k) {
+    bus[kActive] = on0[k];
+    bus[kGate] = on1[k];
+    const int label =
+        d.Judge(static_cast<std::int64_t>(k), static_cast<double>(k), bus, {}, false, nullptr)
+            .isolated;
+    EXPECT_EQ(label < 0 ? "none" : d.labels()[static_cast<std::size_t>(label)], expected[k])
+        << "k = " << k;
+  }
+}
+
 }  // namespace
 }  // namespace fdi

@@ -60,7 +60,10 @@ struct JudgedTest {
 class FDI_EXPORT Decision {
  public:
   /// At most 64 tests. `blind_channel` is where the decision writes 1 while any gate is closed.
-  Decision(std::vector<JudgedTest> tests, int blind_channel);
+  /// With an `isolation_window` of W samples, a fault is isolated W samples after the first
+  /// alarm, on every alarm and direction seen since, and the window closes when more than W
+  /// samples have passed without an alarm; with 0, each sample's alarms are isolated.
+  Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window = 0);
 
   const std::vector<JudgedTest>& tests() const { return tests_; }
   /// The isolation labels: one per fault signature (in order of signature), then "unknown" and
@@ -103,8 +106,12 @@ class FDI_EXPORT Decision {
   std::pair<bool, int> Cause(std::size_t i, std::span<const double> bus,
                              std::span<const char> evaluated, bool judging);
 
+  // The pattern to isolate at sample k, with `now` the alarms of this sample.
+  const Signature& Windowed(std::int64_t k, const Signature& now);
+
   std::vector<JudgedTest> tests_;
   int blind_channel_;
+  std::int64_t window_;
   std::vector<std::string> labels_;
   std::vector<std::pair<Signature, int>> signatures_;  // signature -> label
   int unknown_ = -1;
@@ -115,6 +122,10 @@ class FDI_EXPORT Decision {
   int was_isolated_ = -1;
   Signature last_pattern_;
   int last_isolated_ = -1;
+  bool window_open_ = false;
+  std::int64_t opened_at_ = 0;
+  std::int64_t last_alarm_ = 0;
+  Signature seen_;  // every alarm and direction since the window opened
 };
 
 }  // namespace fdi

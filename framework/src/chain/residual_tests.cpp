@@ -105,7 +105,11 @@ Decision MakeDecision(const Config& config, const std::vector<Slot>& slots, Wiri
     t.alarm_channel = w.AddDecisionChannel(t.spec.section + ".alarm", "[" + t.spec.section + "]");
   }
   const int blind = w.AddDecisionChannel("blind", "the decision");
-  return Decision(std::move(tests), blind);
+  const Params decision = Resolve(config, "decision", DecisionSchema(), "", {});
+  if (config.Find("decision") != nullptr) resolved.push_back(decision);
+  const auto window = static_cast<std::int64_t>(
+      std::llround(decision.GetDouble("isolation_window") / sample_period));
+  return Decision(std::move(tests), blind, window);
 }
 
 }  // namespace fdi::chain

@@ -104,4 +104,13 @@ const ParamSchema& TestSchema() {
   });
 }
 
+const ParamSchema& DecisionSchema() {
+  return Schema([](ParamSchema& s) {
+    s.Add("isolation_window", 0.0, "s",
+          "Isolate this long after the first alarm, on every alarm and direction seen since; "
+          "the window closes after as long without an alarm (0: isolate each sample's alarms)")
+        .Min(0.0);
+  });
+}
+
 }  // namespace fdi::chain

@@ -19,11 +19,17 @@ struct SectionKind {
 /// Every section a chain config may hold, in the order the chain reads them. `[scenario]` belongs
 /// to plants whose `scenario =` names the config file itself.
 inline constexpr SectionKind kSectionKinds[] = {
-    {"plant", false, Role::kPlant},        {"run", false, std::nullopt},
-    {"train", false, std::nullopt},        {"scenario", false, std::nullopt},
-    {"model", true, Role::kModel},         {"residual", true, Role::kResidualGenerator},
-    {"threshold", true, Role::kThreshold}, {"detector", true, Role::kChangeDetector},
-    {"test", true, std::nullopt},          {"data", true, Role::kPlant},
+    {"plant", false, Role::kPlant},
+    {"run", false, std::nullopt},
+    {"train", false, std::nullopt},
+    {"scenario", false, std::nullopt},
+    {"decision", false, std::nullopt},
+    {"model", true, Role::kModel},
+    {"residual", true, Role::kResidualGenerator},
+    {"threshold", true, Role::kThreshold},
+    {"detector", true, Role::kChangeDetector},
+    {"test", true, std::nullopt},
+    {"data", true, Role::kPlant},
 };
 
 /// Throws ConfigError for the first section of `config` that is not of a known kind, with the
@@ -34,5 +40,6 @@ void CheckSections(const Config& config);
 const ParamSchema& RunSchema();
 const ParamSchema& TrainSchema();
 const ParamSchema& TestSchema();
+const ParamSchema& DecisionSchema();
 
 }  // namespace fdi::chain
