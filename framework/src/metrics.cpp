@@ -10,6 +10,19 @@
 
 namespace fdi {
 
+namespace {
+
+nlohmann::json StatsJson(const RunningStats& stats) {
+  return {{"count", stats.count()}, {"mean", stats.mean()}, {"m2", stats.m2()}};
+}
+
+RunningStats StatsFromJson(const nlohmann::json& json) {
+  return RunningStats(json.at("count").get<std::int64_t>(), json.at("mean").get<double>(),
+                      json.at("m2").get<double>());
+}
+
+}  // namespace
+
 nlohmann::json MetricsSummary::ToJson() const {
   nlohmann::json episode_array = nlohmann::json::array();
   for (const EpisodeResult& episode : episodes) {
@@ -36,6 +49,14 @@ nlohmann::json MetricsSummary::ToJson() const {
   out["alarm_time_fault_free_s"] = alarm_time_fault_free_s;
   out["blind_time_s"] = blind_time_s;
   out["warmup_s"] = warmup_s;
+  nlohmann::json residual_array = nlohmann::json::array();
+  for (const ResidualMoments& r : residuals) {
+    nlohmann::json faults = nlohmann::json::array();
+    for (const auto& [fault, stats] : r.faults) faults.push_back({fault, StatsJson(stats)});
+    residual_array.push_back(
+        {{"residual", r.residual}, {"fault_free", StatsJson(r.fault_free)}, {"faults", faults}});
+  }
+  out["residuals"] = std::move(residual_array);
   return out;
 }
 
@@ -63,12 +84,21 @@ MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json) {
   m.alarm_time_fault_free_s = json.at("alarm_time_fault_free_s").get<double>();
   m.blind_time_s = json.at("blind_time_s").get<double>();
   m.warmup_s = json.at("warmup_s").get<double>();
+  for (const auto& item : json.at("residuals")) {
+    ResidualMoments r;
+    r.residual = item.at("residual").get<std::string>();
+    r.fault_free = StatsFromJson(item.at("fault_free"));
+    for (const auto& fault : item.at("faults")) {
+      r.faults.emplace_back(fault.at(0).get<std::string>(), StatsFromJson(fault.at(1)));
+    }
+    m.residuals.push_back(std::move(r));
+  }
   return m;
 }
 
 MetricsAccumulator::MetricsAccumulator(std::vector<std::string> faults,
                                        std::vector<std::string> labels, double sample_period,
-                                       double grace_s)
+                                       double grace_s, std::vector<std::string> residuals)
     : faults_(std::move(faults)),
       labels_(std::move(labels)),
       sample_period_(sample_period),
@@ -81,16 +111,26 @@ MetricsAccumulator::MetricsAccumulator(std::vector<std::string> faults,
              "the metrics grace period must be non-negative");
   summary_.ground_truth = !faults_.empty();
   summary_.seconds_per_sample = sample_period_;
+  for (std::string& residual : residuals) {
+    ResidualMoments r;
+    r.residual = std::move(residual);
+    for (const std::string& fault : faults_) r.faults.emplace_back(fault, RunningStats());
+    summary_.residuals.push_back(std::move(r));
+  }
+  in_fault_.resize(faults_.size() * summary_.residuals.size());
 }
 
 void MetricsAccumulator::Observe(double t, std::span<const double> fault_flags, bool alarm,
-                                 int isolated, bool blind, bool warmup) {
+                                 int isolated, bool blind, bool warmup,
+                                 std::span<const double> residuals) {
   FDI_DEMAND(std::isfinite(t), "the metrics sample time must be finite");
   FDI_DEMAND(fault_flags.size() == faults_.size(),
              "one fault flag per fault must be given to the metrics");
   FDI_DEMAND(
       isolated >= -1 && (isolated < 0 || static_cast<std::size_t>(isolated) < labels_.size()),
       "the isolation index must be -1 or index an isolation label");
+  FDI_DEMAND(residuals.size() == summary_.residuals.size(),
+             "one value per judged residual must be given to the metrics");
 
   ++summary_.samples;
   if (warmup) ++warmup_samples_;
@@ -113,6 +153,10 @@ void MetricsAccumulator::Observe(double t, std::span<const double> fault_flags, 
         open.result.start_s = t;
       }
       open.result.end_s = t + sample_period_;
+      if (!warmup) {
+        RunningStats* stats = in_fault_.data() + i * residuals.size();
+        for (std::size_t j = 0; j < residuals.size(); ++j) stats[j].Add(residuals[j]);
+      }
       if (alarm && !open.result.detected) {
         open.result.detected = true;
         open.result.delay_s = t - open.result.start_s;
@@ -138,6 +182,9 @@ void MetricsAccumulator::Observe(double t, std::span<const double> fault_flags, 
     ++fault_free_samples_;
     if (alarm) ++alarm_fault_free_samples_;
     if (rising) ++summary_.false_alarms;
+    for (std::size_t j = 0; j < residuals.size(); ++j) {
+      summary_.residuals[j].fault_free.Add(residuals[j]);
+    }
   }
 
   previous_alarm_ = alarm;
@@ -146,6 +193,11 @@ void MetricsAccumulator::Observe(double t, std::span<const double> fault_flags, 
 
 MetricsSummary MetricsAccumulator::Finish() const {
   MetricsSummary out = summary_;
+  for (std::size_t j = 0; j < out.residuals.size(); ++j) {
+    for (std::size_t i = 0; i < faults_.size(); ++i) {
+      out.residuals[j].faults[i].second = in_fault_[i * out.residuals.size() + j];
+    }
+  }
   std::vector<std::size_t> fault_of = finished_fault_;
   for (std::size_t i = 0; i < open_.size(); ++i) {
     if (!open_[i].active) continue;

@@ -167,9 +167,26 @@ FDI_EXPORT std::vector<BenchConfusion> ComputeConfusion(const BenchResults& resu
 /// Prints one chain's confusion matrix as markdown: a row per fault, a column per answer.
 FDI_EXPORT void PrintConfusionTable(std::ostream& out, const BenchConfusion& confusion);
 
-/// Writes bench.md, bench.csv, bench.json, confusion.csv, curve.csv, delays.csv, the gnuplot
-/// scripts and, when gnuplot is found, curve.png, delays.png and confusion-N.png (chain N,
-/// counting from 1) into `folder` (which exists). Returns what it could not do (no gnuplot), or
+/// How far each judged residual of one chain moves during each fault: its mean shift inside the
+/// fault's episodes, in standard deviations of its fault-free values, over all the chain's runs.
+struct BenchSensitivity {
+  std::string chain;
+  std::vector<std::string> faults;     // rows: the plant's faults, sorted
+  std::vector<std::string> residuals;  // columns: the judged residuals, in test order
+  // shift_sigma[fault][residual] = (mean in the fault's episodes - fault-free mean) / fault-free
+  // sample standard deviation; NaN without samples in the episodes or without fault-free spread.
+  std::vector<std::vector<double>> shift_sigma;
+  std::vector<std::vector<std::int64_t>> samples;  // samples[fault][residual] in the episodes
+  std::vector<std::int64_t> fault_free_samples;    // per residual
+};
+
+/// Per chain, in campaign order, from complete results: the runs' moments merged in job order,
+/// so they depend neither on the thread count nor on sharding.
+FDI_EXPORT std::vector<BenchSensitivity> ComputeSensitivity(const BenchResults& results);
+
+/// Writes bench.md, bench.csv, bench.json, confusion.csv, sensitivity.csv, curve.csv, delays.csv,
+/// the gnuplot scripts and, when gnuplot is found, curve.png, delays.png and confusion-N.png (chain
+/// N, counting from 1) into `folder` (which exists). Returns what it could not do (no gnuplot), or
 /// "".
 FDI_EXPORT std::string WriteBenchReport(const BenchResults& results,
                                         const std::filesystem::path& folder);

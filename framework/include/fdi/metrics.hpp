@@ -4,11 +4,13 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "fdi/export.hpp"
+#include "fdi/running_stats.hpp"
 
 namespace fdi {
 
@@ -20,6 +22,14 @@ struct EpisodeResult {
   bool detected = false;    // an alarm was on at some sample of the episode
   double delay_s = 0.0;     // time of the first alarmed sample of the episode minus start_s
   std::string isolated_as;  // isolation label at/after detection within the episode, "" if none
+};
+
+/// The values of one judged residual over a run, outside warm-up: at fault-free samples, and at
+/// the samples inside each fault's episodes (samples with a gate closed included).
+struct ResidualMoments {
+  std::string residual;     // its channel
+  RunningStats fault_free;  // fault-free as the metrics count it (no grace period, no episode)
+  std::vector<std::pair<std::string, RunningStats>> faults;  // per fault, in the plant's order
 };
 
 /// What a run's detection achieved, against ground truth (framework-owned, used by run and bench).
@@ -34,8 +44,9 @@ struct FDI_EXPORT MetricsSummary {
   double fault_free_s = 0.0;           // time outside episodes, their grace periods and warm-up
   double false_alarms_per_hour = 0.0;  // false_alarms / fault-free hours (0 when no such time)
   double alarm_time_fault_free_s = 0.0;
-  double blind_time_s = 0.0;  // time with a gate closed
-  double warmup_s = 0.0;      // time before decisions start (delay taps filling)
+  double blind_time_s = 0.0;               // time with a gate closed
+  double warmup_s = 0.0;                   // time before decisions start (delay taps filling)
+  std::vector<ResidualMoments> residuals;  // per judged residual, in test order, each once
 
   nlohmann::json ToJson() const;
   /// Reads what ToJson wrote; nlohmann::json::exception on a missing or mistyped field.
@@ -52,14 +63,16 @@ class FDI_EXPORT MetricsAccumulator {
  public:
   /// `faults`: fault names (without the `fault_` prefix), in the order of the flags given to
   /// Observe. `labels`: the isolation labels that `isolated` indexes.
+  /// `residuals`: the channels of the judged residuals, in the order of the values given to
+  /// Observe.
   MetricsAccumulator(std::vector<std::string> faults, std::vector<std::string> labels,
-                     double sample_period, double grace_s);
+                     double sample_period, double grace_s, std::vector<std::string> residuals = {});
 
   /// One sample: `fault_flags[i]` != 0 while fault i is active; `alarm` true while any test is in
   /// alarm; `isolated` an index into labels or -1; `blind` true while a gate is closed; `warmup`
-  /// true before decisions start.
+  /// true before decisions start; `residuals[j]` the value of residual j.
   void Observe(double t, std::span<const double> fault_flags, bool alarm, int isolated, bool blind,
-               bool warmup);
+               bool warmup, std::span<const double> residuals = {});
   MetricsSummary Finish() const;
 
  private:
@@ -75,6 +88,7 @@ class FDI_EXPORT MetricsAccumulator {
   std::vector<Open> open_;
   std::vector<double> last_end_;  // end time of each fault's last episode (-inf if none)
   MetricsSummary summary_;
+  std::vector<RunningStats> in_fault_;       // [fault * residuals + residual]
   std::vector<std::size_t> finished_fault_;  // fault index of each of summary_.episodes
   std::int64_t fault_free_samples_ = 0;
   std::int64_t alarm_fault_free_samples_ = 0;

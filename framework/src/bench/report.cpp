@@ -12,6 +12,7 @@
 #include "confusion.hpp"
 #include "fdi/bench.hpp"
 #include "fdi/io.hpp"
+#include "sensitivity.hpp"
 
 namespace fdi {
 
@@ -97,20 +98,23 @@ nlohmann::json FiguresJson(const std::vector<BenchFigures>& figures) {
   return figure_array;
 }
 
-// bench.md, bench.csv and bench.json: the figures, then the confusion matrices.
+// bench.md, bench.csv and bench.json: the figures, the confusion matrices, the sensitivity.
 void WriteTables(const BenchResults& results, const std::vector<BenchFigures>& figures,
-                 const std::vector<BenchConfusion>& confusion, const fs::path& folder) {
+                 const std::vector<BenchConfusion>& confusion,
+                 const std::vector<BenchSensitivity>& sensitivity, const fs::path& folder) {
   std::ostringstream md;
   md << "# fdi bench: " << results.campaign << "\n\n" << results.runs.size() << " runs per chain";
   if (!results.target.empty()) md << "; curve and delays for `" << results.target << "`";
   md << ".\n\n";
   PrintBenchTable(md, figures);
   md << confusion_report::Markdown(confusion);
+  md << sensitivity_report::Markdown(sensitivity);
   WriteFileAtomically(folder / "bench.md", md.str());
   WriteFileAtomically(folder / "bench.csv", BenchCsv(figures));
   nlohmann::json json = results.ToJson();
   json["figures"] = FiguresJson(figures);
   json["confusion"] = confusion_report::Json(confusion);
+  json["sensitivity"] = sensitivity_report::Json(sensitivity);
   WriteFileAtomically(folder / "bench.json", json.dump(1) + "\n");
 }
 
@@ -316,11 +320,13 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures
 std::string WriteBenchReport(const BenchResults& results, const fs::path& folder) {
   const auto figures = ComputeFigures(results);
   const auto confusion = ComputeConfusion(results);
-  WriteTables(results, figures, confusion, folder);
+  const auto sensitivity = ComputeSensitivity(results);
+  WriteTables(results, figures, confusion, sensitivity, folder);
   const ChainFigures chain_figures(figures, results.target);
   WriteCurve(results, chain_figures, folder);
   WriteDelays(results, chain_figures, folder);
   confusion_report::Write(confusion, results.campaign, folder);
+  sensitivity_report::Write(sensitivity, folder);
   return DrawPlots(folder, confusion.size());
 }
 

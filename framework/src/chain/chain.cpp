@@ -1,5 +1,6 @@
 #include "fdi/chain.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -13,6 +14,36 @@
 #include "wiring.hpp"
 
 namespace fdi {
+
+namespace {
+
+// The bus channels the metrics read: the plant's fault flags, and the judged residuals (each
+// once, in test order).
+struct MetricsChannels {
+  std::vector<std::size_t> faults, residuals;
+  std::vector<std::string> fault_names, residual_names;
+};
+
+MetricsChannels ListMetricsChannels(const chain::Wiring& w, const Decision& decision) {
+  MetricsChannels m;
+  const auto& names = w.channels.names();
+  for (int c = 0; c < w.plant_count; ++c) {
+    const auto channel = static_cast<std::size_t>(w.plant_begin + c);
+    if (names[channel].starts_with(kFaultFlagPrefix)) {
+      m.faults.push_back(channel);
+      m.fault_names.push_back(names[channel].substr(kFaultFlagPrefix.size()));
+    }
+  }
+  for (const JudgedTest& test : decision.tests()) {
+    const auto channel = static_cast<std::size_t>(test.residual);
+    if (std::find(m.residuals.begin(), m.residuals.end(), channel) != m.residuals.end()) continue;
+    m.residuals.push_back(channel);
+    m.residual_names.push_back(names[channel]);
+  }
+  return m;
+}
+
+}  // namespace
 
 struct Chain::Impl {
   std::vector<Params> resolved;
@@ -151,18 +182,11 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   plant.Start(seed);
   for (auto& slot : impl.slots) slot.stage->Reset();
   decision.Reset();
-  std::vector<int> fault_channels;
-  std::vector<std::string> fault_names;
-  for (int c = 0; c < w.plant_count; ++c) {
-    const std::string& name = w.channels.names()[static_cast<std::size_t>(w.plant_begin + c)];
-    if (name.starts_with(kFaultFlagPrefix)) {
-      fault_channels.push_back(w.plant_begin + c);
-      fault_names.push_back(name.substr(kFaultFlagPrefix.size()));
-    }
-  }
-  MetricsAccumulator metrics(fault_names, decision.labels(), impl.sample_period,
-                             impl.run_params.GetDouble("grace"));
-  std::vector<double> flags(fault_channels.size());
+  const MetricsChannels read = ListMetricsChannels(w, decision);
+  MetricsAccumulator metrics(read.fault_names, decision.labels(), impl.sample_period,
+                             impl.run_params.GetDouble("grace"), read.residual_names);
+  std::vector<double> flags(read.faults.size());
+  std::vector<double> residuals(read.residuals.size());
   const std::span<double> plant_out(w.bus.data() + w.plant_begin,
                                     static_cast<std::size_t>(w.plant_count));
   std::int64_t k = 0;
@@ -190,10 +214,9 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       const bool warmup = k < w.warmup;
       const Decision::Verdict verdict =
           decision.Judge(k, t, w.bus, impl.evaluated, warmup, outputs.events);
-      for (std::size_t f = 0; f < fault_channels.size(); ++f) {
-        flags[f] = w.bus[static_cast<std::size_t>(fault_channels[f])];
-      }
-      metrics.Observe(t, flags, verdict.alarm, verdict.isolated, verdict.blind, warmup);
+      for (std::size_t f = 0; f < flags.size(); ++f) flags[f] = w.bus[read.faults[f]];
+      for (std::size_t j = 0; j < residuals.size(); ++j) residuals[j] = w.bus[read.residuals[j]];
+      metrics.Observe(t, flags, verdict.alarm, verdict.isolated, verdict.blind, warmup, residuals);
       if (outputs.traces != nullptr) outputs.traces->Write(w.bus);
     }
   } catch (const ConfigError&) {
