@@ -192,7 +192,8 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, whole, false, table);
   EXPECT_EQ(WithoutLastColumn(test::ReadText(merged / "bench.csv")),
             WithoutLastColumn(test::ReadText(whole / "bench.csv")));
-  for (const char* file : {"curve.csv", "delays.csv", "confusion.csv", "confusion-1.gp"}) {
+  for (const char* file :
+       {"curve.csv", "delays.csv", "confusion.csv", "confusion-1.gp", "sensitivity.csv"}) {
     EXPECT_EQ(test::ReadText(merged / file), test::ReadText(whole / file)) << file;
   }
   const auto confusion_of = [](const fs::path& folder) {
@@ -201,8 +202,11 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   };
   EXPECT_EQ(confusion_of(merged), confusion_of(whole));
   EXPECT_THAT(confusion_of(whole), HasSubstr("\n### fixed\n\n| fault |"));
-  EXPECT_EQ(nlohmann::json::parse(test::ReadText(merged / "bench.json"))["confusion"],
-            nlohmann::json::parse(test::ReadText(whole / "bench.json"))["confusion"]);
+  for (const char* part : {"confusion", "sensitivity"}) {
+    EXPECT_EQ(nlohmann::json::parse(test::ReadText(merged / "bench.json"))[part],
+              nlohmann::json::parse(test::ReadText(whole / "bench.json"))[part])
+        << part;
+  }
   EXPECT_FALSE(fs::exists(merged / "train.log"));  // a shard keeps no training log
 
   EXPECT_EQ(test::ConfigErrorOf([&] {

@@ -223,6 +223,11 @@ TEST(Bench, ResultsDoNotDependOnThreadsOrShardsAndMatchAFreshChainPerRun) {
   // The confusion matrices: the same for any thread count and for the merged shards. The one
   // test lists engine_gain alone, so each detected episode is isolated as engine_gain and the
   // others are missed.
+  // So are the sensitivity tables, byte for byte: the runs' moments merge in job order.
+  const std::string sensitivity = test::SensitivityText(ComputeSensitivity(serial));
+  EXPECT_EQ(test::SensitivityText(ComputeSensitivity(parallel)), sensitivity);
+  EXPECT_EQ(test::SensitivityText(ComputeSensitivity(merged)), sensitivity);
+  EXPECT_NE(sensitivity.find("\nengine_gain "), std::string::npos);
   const auto confusion = ComputeConfusion(serial);
   EXPECT_EQ(test::ConfusionText(ComputeConfusion(parallel)), test::ConfusionText(confusion));
   EXPECT_EQ(test::ConfusionText(ComputeConfusion(merged)), test::ConfusionText(confusion));

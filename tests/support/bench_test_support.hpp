@@ -63,4 +63,22 @@ inline std::string ConfusionText(const std::vector<BenchConfusion>& confusion) {
   return text.str();
 }
 
+// Every figure of the sensitivity tables, each double with all its digits.
+inline std::string SensitivityText(const std::vector<BenchSensitivity>& sensitivity) {
+  std::ostringstream text;
+  text.precision(17);
+  for (const auto& s : sensitivity) {
+    text << s.chain << "\n";
+    for (const auto& r : s.residuals) text << " " << r;
+    for (const auto n : s.fault_free_samples) text << " " << n;
+    for (std::size_t f = 0; f < s.faults.size(); ++f) {
+      text << "\n" << s.faults[f];
+      for (std::size_t j = 0; j < s.residuals.size(); ++j)
+        text << " " << s.shift_sigma[f][j] << " " << s.samples[f][j];
+    }
+    text << "\n";
+  }
+  return text.str();
+}
+
 }  // namespace fdi::test

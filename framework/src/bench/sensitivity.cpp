@@ -21,14 +21,12 @@ using bench_text::CsvField;
 using bench_text::Full;
 using bench_text::kNaN;
 
-// The entry named `name` of `list` (pairs or ResidualMoments), appended when missing.
-template <typename List, typename Name, typename Make>
-auto& Entry(List& list, const std::string& name, Name name_of, Make make) {
-  const auto it = std::find_if(list.begin(), list.end(),
-                               [&](const auto& item) { return name_of(item) == name; });
-  if (it != list.end()) return *it;
-  list.push_back(make());
-  return list.back();
+// The moments of `fault` in `m`; empty ones appended when `m` has none.
+RunningStats& FaultStats(ResidualMoments& m, const std::string& fault) {
+  const auto it = std::find_if(m.faults.begin(), m.faults.end(),
+                               [&](const auto& f) { return f.first == fault; });
+  if (it != m.faults.end()) return it->second;
+  return m.faults.emplace_back(fault, RunningStats()).second;
 }
 
 // The moments of chain c's residuals, its runs merged in job order.
@@ -37,17 +35,13 @@ std::vector<ResidualMoments> ChainMoments(const BenchResults& results, std::size
   const std::size_t runs = results.runs.size();
   for (std::size_t r = 0; r < runs; ++r) {
     for (const ResidualMoments& run : results.results[c * runs + r].metrics.residuals) {
-      ResidualMoments& into = Entry(
-          merged, run.residual, [](const ResidualMoments& m) { return m.residual; },
-          [&] { return ResidualMoments{run.residual, {}, {}}; });
-      into.fault_free.Merge(run.fault_free);
-      for (const auto& [fault, stats] : run.faults) {
-        using Fault = std::pair<std::string, RunningStats>;
-        Entry(
-            into.faults, fault, [](const Fault& f) { return f.first; },
-            [&] { return Fault{fault, RunningStats()}; })
-            .second.Merge(stats);
-      }
+      auto into = std::find_if(merged.begin(), merged.end(), [&](const ResidualMoments& m) {
+        return m.residual == run.residual;
+      });
+      if (into == merged.end())
+        into = merged.insert(merged.end(), ResidualMoments{run.residual, {}, {}});
+      into->fault_free.Merge(run.fault_free);
+      for (const auto& [fault, stats] : run.faults) FaultStats(*into, fault).Merge(stats);
     }
   }
   return merged;
@@ -74,7 +68,7 @@ std::vector<BenchSensitivity> ComputeSensitivity(const BenchResults& results) {
              "the sensitivity tables need every job (merge the shards first)");
   std::vector<BenchSensitivity> out;
   for (std::size_t c = 0; c < results.chains.size(); ++c) {
-    const std::vector<ResidualMoments> moments = ChainMoments(results, c);
+    std::vector<ResidualMoments> moments = ChainMoments(results, c);
     BenchSensitivity s;
     s.chain = results.chains[c].name;
     for (const ResidualMoments& m : moments) {
@@ -87,10 +81,8 @@ std::vector<BenchSensitivity> ComputeSensitivity(const BenchResults& results) {
     for (const std::string& fault : s.faults) {
       std::vector<double> shifts;
       std::vector<std::int64_t> samples;
-      for (const ResidualMoments& m : moments) {
-        const auto it = std::find_if(m.faults.begin(), m.faults.end(),
-                                     [&](const auto& f) { return f.first == fault; });
-        const RunningStats in_fault = it != m.faults.end() ? it->second : RunningStats();
+      for (ResidualMoments& m : moments) {
+        const RunningStats& in_fault = FaultStats(m, fault);
         shifts.push_back(Shift(in_fault, m.fault_free));
         samples.push_back(in_fault.count());
       }
@@ -137,7 +129,8 @@ nlohmann::json Json(const std::vector<BenchSensitivity>& sensitivity) {
     nlohmann::json shifts = nlohmann::json::array();
     for (const auto& row : s.shift_sigma) {
       nlohmann::json cells = nlohmann::json::array();
-      for (const double v : row) cells.push_back(std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v));
+      for (const double v : row)
+        cells.push_back(std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v));
       shifts.push_back(std::move(cells));
     }
     array.push_back({{"chain", s.chain},
