@@ -147,7 +147,8 @@ TEST(Sensitivity, RunMomentsAndShiftMatchHandComputation) {
   for (std::string line; std::getline(csv, line);) lines.push_back(line);
   ASSERT_EQ(lines.size(), 5u);
   EXPECT_EQ(lines[0], "chain,fault,residual,shift_sigma,samples");
-  for (const auto& [line, start, sign] : {std::tuple{1, "c,bias,r,", 1.0}, {2, "c,bias,s,", -1.0}}) {
+  for (const auto& [line, start, sign] :
+       {std::tuple{1, "c,bias,r,", 1.0}, {2, "c,bias,s,", -1.0}}) {
     const std::string& text = lines[static_cast<std::size_t>(line)];
     ASSERT_EQ(text.rfind(start, 0), 0u) << text;
     EXPECT_EQ(text.substr(text.rfind(',')), ",100");
@@ -170,8 +171,8 @@ TEST(Sensitivity, MergedMomentsEqualTwoPassMomentsOfTheJoinedData) {
   // Uneven pieces, an empty one among them, merged left to right.
   RunningStats merged;
   std::size_t begin = 0;
-  for (const std::size_t end : {std::size_t{1}, std::size_t{1}, std::size_t{250}, std::size_t{999},
-                                std::size_t{1000}}) {
+  for (const std::size_t end :
+       {std::size_t{1}, std::size_t{1}, std::size_t{250}, std::size_t{999}, std::size_t{1000}}) {
     RunningStats piece;
     for (std::size_t k = begin; k < end; ++k) piece.Add(values[k]);
     merged.Merge(piece);

@@ -321,10 +321,11 @@ TEST(Metrics, ToJsonKeysAndNullHandling) {
   const nlohmann::json json = metrics.Finish().ToJson();
   std::set<std::string> keys;
   for (const auto& item : json.items()) keys.insert(item.key());
-  EXPECT_EQ(keys, (std::set<std::string>{"episodes", "ground_truth", "samples",
-                                         "seconds_per_sample", "duration_s", "alarms",
-                                         "false_alarms", "false_alarms_per_hour", "fault_free_s",
-                                         "alarm_time_fault_free_s", "blind_time_s", "warmup_s"}));
+  EXPECT_EQ(keys, (std::set<std::string>{
+                      "episodes", "ground_truth", "samples", "seconds_per_sample", "duration_s",
+                      "alarms", "false_alarms", "false_alarms_per_hour", "fault_free_s",
+                      "alarm_time_fault_free_s", "blind_time_s", "warmup_s", "residuals"}));
+  EXPECT_EQ(json["residuals"], nlohmann::json::array());  // no residual given
   EXPECT_EQ(json["ground_truth"], true);
   EXPECT_EQ(json["samples"], 6);
   EXPECT_DOUBLE_EQ(json["seconds_per_sample"].get<double>(), 1.0);
