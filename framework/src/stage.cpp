@@ -1,5 +1,6 @@
 #include "fdi/stage.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fdi/error.hpp"
@@ -128,6 +129,9 @@ void Model::DeclareEstimatorParams(ParamSchema& s) {
   s.Required("target", ParamType::kList, "", "The measured channel(s) the model learns");
   s.Add("output", ParamType::kList, "", "",
         "The estimate channel(s) it writes (default: <target>_hat)");
+  s.Add("clip", ParamType::kList, "", "target unit",
+        "LO HI: clip each estimate to the range its target can take (0 1 for a fuel index), "
+        "so a saturated target is not compared with an estimate beyond its limit");
 }
 
 void Model::DeclareEstimator(const Params& p) {
@@ -147,6 +151,16 @@ void Model::DeclareEstimator(const Params& p) {
     DeclareTarget(targets[i]);
     DeclareOutput(outputs[i]);
   }
+  const auto clip = p.GetList("clip");
+  if (!clip.empty()) {
+    const auto lo = clip.size() == 2 ? parse::Double(clip[0]) : std::nullopt;
+    const auto hi = clip.size() == 2 ? parse::Double(clip[1]) : std::nullopt;
+    if (!lo || !hi || !(*lo < *hi)) {
+      throw ConfigError(who() + ": key 'clip' = '" + p.values().at("clip").front() +
+                        "' is not valid: expected two numbers LO HI with LO < HI.");
+    }
+    clip_ = {*lo, *hi};
+  }
 }
 
 void Model::DeclareTarget(std::string channel) {
@@ -161,6 +175,9 @@ void Model::DeclareTarget(std::string channel) {
 void Model::Predict(std::span<const double> in, std::span<double> out) {
   CheckSpans(in.size(), out.size());
   DoPredict(in, out);
+  if (clip_) {
+    for (double& v : out) v = std::clamp(v, clip_->first, clip_->second);
+  }
 }
 
 TrainSummary Model::Train(const TrainingSet& data) {

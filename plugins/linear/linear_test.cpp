@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -158,6 +159,46 @@ TEST(Linear, CollinearInputsGiveTheMinimumNormSolution) {
   EXPECT_NEAR(coef(0, 0), 1.0, 1e-10);
   EXPECT_NEAR(coef(0, 1), 1.0, 1e-10);
   EXPECT_NEAR(coef(0, 2), 1.0, 1e-10);
+}
+
+TEST(Linear, ClipBoundsEveryEstimateAndLeavesTheNetworkAlone) {
+  std::mt19937_64 rng(11);
+  const Eigen::MatrixXd a = Gaussian(kOutputs, kInputs, rng);
+  const Eigen::VectorXd b = Gaussian(kOutputs, 1, rng);
+  const Eigen::MatrixXd x = Gaussian(200, kInputs, rng);
+  const auto plain = MakeModel();
+  const auto clipped = MakeModel(std::string(kIni) + "clip = -0.5 0.75\n");
+  plain->Train(Set(x, Affine(x, a, b)));
+  clipped->Train(Set(x, Affine(x, a, b)));
+  int below = 0, above = 0;
+  for (Eigen::Index r = 0; r < 50; ++r) {
+    const Eigen::VectorXd in = 3.0 * x.row(r).transpose();
+    const Eigen::VectorXd y = Affine(in.transpose(), a, b).row(0).transpose();
+    const Eigen::VectorXd got = Predict(*clipped, in);
+    for (Eigen::Index o = 0; o < kOutputs; ++o) {
+      EXPECT_NEAR(got(o), std::clamp(y(o), -0.5, 0.75), 1e-9);
+      below += y(o) < -0.5;
+      above += y(o) > 0.75;
+    }
+  }
+  EXPECT_GT(below, 0);  // both limits were exercised
+  EXPECT_GT(above, 0);
+  // The network a threshold reads is the affine map itself.
+  const NetworkView* view = clipped->network_view();
+  ASSERT_NE(view, nullptr);
+  const Eigen::VectorXd in = 10.0 * Eigen::VectorXd::Ones(kInputs);
+  EXPECT_LT(
+      (view->Evaluate(in) - Affine(in.transpose(), a, b).row(0).transpose()).cwiseAbs().maxCoeff(),
+      1e-9);
+}
+
+TEST(Linear, ClipNeedsTwoIncreasingNumbers) {
+  for (const std::string clip : {"1", "1 0", "0 0", "0 x", "0 1 2"}) {
+    const std::string message =
+        ::fdi::test::ConfigErrorOf([&] { MakeModel(std::string(kIni) + "clip = " + clip + "\n"); });
+    EXPECT_THAT(message, HasSubstr("[model.y] (plugin linear): key 'clip' = '" + clip + "'"));
+    EXPECT_THAT(message, HasSubstr("LO < HI"));
+  }
 }
 
 TEST(Linear, DelayedInputsAreDeclaredWithTheirDelay) {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -209,7 +210,8 @@ class FDI_EXPORT Model : public Stage {
  public:
   ~Model() override;
 
-  /// One estimate per output, from the current inputs.
+  /// One estimate per output, from the current inputs, clipped to `clip` when it is set (a
+  /// network view and training see the model unclipped).
   void Predict(std::span<const double> in, std::span<double> out);
 
   /// The measured channels the model learns (one per output).
@@ -249,6 +251,7 @@ class FDI_EXPORT Model : public Stage {
   virtual bool DoNetworkView(NetworkView& /*view*/) const { return false; }
 
   std::vector<std::string> targets_;
+  std::optional<std::pair<double, double>> clip_;  // `clip = LO HI`
   mutable NetworkView view_;
 };
 
