@@ -210,6 +210,40 @@ output = lag
   EXPECT_EQ(k, 300);
 }
 
+// A moving mean of u_k - u_{k-3} over 4 samples, read from the traces at k = 3..6: with the restart
+// at the end of the warm-up it averages real differences only; without, the samples of the
+// warm-up (where the first sample stands in for the delayed one) stay in its window.
+std::vector<double> MeanOfLagAfterWarmup(const std::string& run_section) {
+  test::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[residual.lag]
+plugin = difference
+measured = u
+estimate = u[-3]
+output = lag
+window = 4
+)" + run_section);
+  test::TempDir out;
+  RunToFolder(*chain, out / "run", false, 1);
+  CsvReader traces(out / "run" / "traces.csv");
+  const int lag = traces.RequireColumn("lag", "test");
+  std::vector<double> row(traces.header().size()), means;
+  for (int k = 0; traces.Next(row) && k < 7; ++k) {
+    if (k >= 3) means.push_back(row[static_cast<std::size_t>(lag)]);
+  }
+  return means;
+}
+
+TEST(Chain, StagesRestartWhenTheWarmupEnds) {
+  // u = k % 10, so u_k - u_{k-3} = 3 for k = 3..9; during the warm-up it is k - 0.
+  const std::vector<double> restarted = MeanOfLagAfterWarmup("");
+  EXPECT_EQ(restarted, (std::vector<double>{3.0, 3.0, 3.0, 3.0}));
+  const std::vector<double> carried = MeanOfLagAfterWarmup("[run]\nrestart_after_warmup = false\n");
+  // k = 3: mean of 0, 1, 2, 3; k = 4: of 1, 2, 3, 3; k = 5: of 2, 3, 3, 3; k = 6: all 3.
+  EXPECT_EQ(carried, (std::vector<double>{1.5, 2.25, 2.75, 3.0}));
+}
+
 TEST(Chain, StagesRunAfterTheWritersOfWhatTheyReadWhateverTheConfigOrder) {
   test::TempDir dir;
   WriteRecordings(dir);

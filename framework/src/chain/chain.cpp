@@ -160,7 +160,8 @@ void Chain::Ready() {
   if (impl_->ready) return;
   chain::LoadModels(impl_->slots, impl_->model_files);
   chain::BindAndPrepare(impl_->slots, impl_->sample_period);
-  chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period);
+  chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period,
+                   impl_->run_params.GetBool("restart_after_warmup"));
   impl_->ready = true;
 }
 
@@ -199,6 +200,11 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       const double t = plant.start_time() + static_cast<double>(k) * impl.sample_period;
       w.bus[0] = t;
       w.Push(0, k);
+      // The stages start afresh once every delayed tap holds real samples, so nothing they
+      // accumulated from the repeated first sample carries over.
+      if (k == w.warmup && k > 0 && impl.run_params.GetBool("restart_after_warmup")) {
+        for (auto& slot : impl.slots) slot.stage->Reset();
+      }
       for (std::size_t s = 0; s < impl.slots.size(); ++s) {
         chain::Slot& slot = impl.slots[s];
         running = slot.stage.get();

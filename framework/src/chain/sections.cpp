@@ -70,6 +70,10 @@ const ParamSchema& RunSchema() {
     s.Add("grace", 30.0, "s",
           "After each fault episode, alarms within this time are not counted as false")
         .Min(0);
+    s.Add("restart_after_warmup", true, "",
+          "Reset every stage once the delayed taps hold real samples (the warm-up), so nothing "
+          "computed from the repeated first sample carries over (false: the stages run on from "
+          "the first sample, their windows aligned on it)");
   });
 }
 

@@ -78,7 +78,8 @@ std::int64_t HeldOutFrom(const std::vector<Slot>& slots, Plant& source, std::uin
 
 // Streams data plant `i` through the stages of one pass.
 void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::size_t i,
-                    double sample_period, const std::vector<const Stage*>& stages, PassPlan& plan) {
+                    double sample_period, bool restart_after_warmup,
+                    const std::vector<const Stage*>& stages, PassPlan& plan) {
   auto stage = data.MakePlant(i);
   auto& source = static_cast<Plant&>(*stage);
   Wiring w = Wire(source, stages, false);
@@ -93,6 +94,9 @@ void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::siz
   for (std::int64_t k = 0; source.Step(plant_out); ++k) {
     w.bus[0] = source.start_time() + static_cast<double>(k) * sample_period;
     w.Push(0, k);
+    if (k == w.warmup && k > 0 && restart_after_warmup) {
+      for (auto& slot : slots) slot.stage->Reset();  // as in a run: start after the warm-up
+    }
     for (std::size_t s = 0; s < slots.size(); ++s) {
       if (!plan.run[s] && !plan.observe[s]) continue;
       Slot& slot = slots[s];
@@ -257,7 +261,8 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
   return reports;
 }
 
-void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample_period) {
+void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample_period,
+               bool restart_after_warmup) {
   if (!Pending(slots)) return;
   if (!data.has_data()) {
     std::vector<std::string> names;
@@ -274,7 +279,7 @@ void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample
     FDI_DEMAND(pass <= slots.size(), "calibration passes are bounded by the stage count");
     PassPlan plan;
     for (std::size_t i = 0; i < data.size(); ++i) {
-      CalibrationRun(slots, data, i, sample_period, stages, plan);
+      CalibrationRun(slots, data, i, sample_period, restart_after_warmup, stages, plan);
     }
     for (std::size_t s = 0; s < slots.size(); ++s) {
       if (plan.observe[s]) slots[s].stage->FinishCalibration();
