@@ -585,5 +585,44 @@ TEST(Chain, FaultListsAreChecked) {
   EXPECT_THAT(error("bias bias-"), HasSubstr("[test.limits] lists fault 'bias' twice."));
 }
 
+TEST(Chain, CalibrateOnNamesDataThatStagesCalibrateOnInsteadOfTheHeldOutRows) {
+  // The model trains on train.csv, where y = 2 u + 1 exactly; the residual normalises by its
+  // figures on every row of test.csv, which no model trained on: r = 1.95 at k = 50 and 0.45 for
+  // k in [100, 150), else 0.
+  test::TempDir dir;
+  WriteRecordings(dir);
+  auto chain = Build(dir, R"(
+[data.cal]
+plugin = csv_replay
+file = test.csv
+
+[train]
+calibrate_on = data.cal
+
+[residual.y]
+plugin = difference
+measured = y
+estimate = y_hat
+output = r
+normalise = true
+)");
+  chain->Ready();
+  const nlohmann::json bin = chain->calibration().at("residual.y").at("bins").at(0);
+  std::vector<double> r(300, 0.0);
+  r[50] = 1.95;
+  for (int k = 100; k < 150; ++k) r[static_cast<std::size_t>(k)] = 0.45;
+  const test::MeanStd expected = test::TwoPass(r);
+  EXPECT_EQ(bin.at("samples").get<int>(), 300);
+  EXPECT_NEAR(bin.at("mean").get<double>(), expected.mean, 1e-9);
+  EXPECT_NEAR(bin.at("sigma").get<double>(), expected.std, 1e-9);
+}
+
+TEST(Chain, CalibrateOnNamesDataSections) {
+  EXPECT_THAT(BuildError("[train]\ncalibrate_on = data.nowhere\n"),
+              HasSubstr("[train] calibrate_on names 'data.nowhere', which is not a [data.NAME]"));
+  EXPECT_THAT(BuildError("[data.spare]\nplugin = csv_replay\nfile = test.csv\n"),
+              HasSubstr("[data.spare] is not used: list it in [train] data (or calibrate_on)"));
+}
+
 }  // namespace
 }  // namespace fdi

@@ -12,6 +12,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "fdi/plugin.hpp"
 #include "fdi/running_stats.hpp"
@@ -44,8 +45,14 @@ class MeanChangeDetector : public ChangeDetector {
  protected:
   // `sigma_units`: keys are in units of sigma (unit()); `sigma_key`: the key that gives sigma
   // (> 0), for a detector that uses sigma whatever the units.
-  MeanChangeDetector(const Params& p, bool sigma_units, const char* sigma_key = nullptr)
-      : ChangeDetector(p), input_(DeclareInput(p.GetString("input"))), sigma_units_(sigma_units) {
+  // `keep_samples`: calibrate on the held-out fault-free rows in any case and keep them, in
+  // order, for DoCalibrated (calibration_samples()); they are released after it.
+  MeanChangeDetector(const Params& p, bool sigma_units, const char* sigma_key = nullptr,
+                     bool keep_samples = false)
+      : ChangeDetector(p),
+        input_(DeclareInput(p.GetString("input"))),
+        sigma_units_(sigma_units),
+        keep_samples_(keep_samples) {
     have_target_ = p.Has("target");
     if (have_target_) mu0_ = p.GetDouble("target");
     have_sigma_ = sigma_key != nullptr && p.Has(sigma_key);
@@ -58,7 +65,11 @@ class MeanChangeDetector : public ChangeDetector {
       }
     }
     const bool needs_sigma = sigma_units || sigma_key != nullptr;
-    if (!have_target_ || (needs_sigma && !have_sigma_)) CalibrateOnFaultFreeData();
+    if (keep_samples_) {
+      CalibrateOnFaultFreeData(CalibrationRows::kHeldOut);
+    } else if (!have_target_ || (needs_sigma && !have_sigma_)) {
+      CalibrateOnFaultFreeData();
+    }
   }
 
   InputSlot input() const { return input_; }
@@ -70,6 +81,8 @@ class MeanChangeDetector : public ChangeDetector {
   double stddev() const { return stats_.stddev(); }
   // Whether sigma was given rather than calibrated.
   bool have_sigma() const { return have_sigma_; }
+  // The fault-free samples observed, in order (with keep_samples, inside DoCalibrated).
+  const std::vector<double>& calibration_samples() const { return samples_; }
 
  private:
   // Sets what depends on mu0 and sigma (and may refuse them with an Error); returns the
@@ -77,7 +90,10 @@ class MeanChangeDetector : public ChangeDetector {
   // calls it too when there is nothing to calibrate.
   virtual nlohmann::json DoCalibrated() = 0;
 
-  void DoObserveCalibration(std::span<const double> in) final { stats_.Add(in[input_]); }
+  void DoObserveCalibration(std::span<const double> in) final {
+    stats_.Add(in[input_]);
+    if (keep_samples_) samples_.push_back(in[input_]);
+  }
   nlohmann::json DoFinishCalibration() final {
     if (stats_.count() < 2) {
       throw Error(who() + ": calibration saw " + std::to_string(stats_.count()) +
@@ -86,6 +102,7 @@ class MeanChangeDetector : public ChangeDetector {
     if (!have_target_) mu0_ = stats_.mean();
     if (!have_sigma_) sigma_ = stats_.stddev();
     nlohmann::json figures = DoCalibrated();
+    samples_ = {};
     figures["samples"] = stats_.count();
     figures["mean"] = stats_.mean();
     figures["mu0"] = mu0_;
@@ -95,11 +112,13 @@ class MeanChangeDetector : public ChangeDetector {
 
   InputSlot input_;
   bool sigma_units_;
+  bool keep_samples_;
   bool have_target_ = false;
   bool have_sigma_ = false;
   double mu0_ = 0.0;
   double sigma_ = 0.0;
   RunningStats stats_;
+  std::vector<double> samples_;
 };
 
 }  // namespace fdi::plugins::detail

@@ -6,10 +6,13 @@
 // the mean of the channel on fault-free data when `target` is not set. With `scale = sigma`,
 // drift nu and threshold h are in units of the channel's fault-free standard deviation. With
 // `restart`, both sums return to 0 after each detection (one active sample per detection).
+// With `false_alarms_per_hour`, h is calibrated instead: the level the sums cross that often on
+// the held-out fault-free data (false_alarm_budget.hpp).
 
 #include <algorithm>
 #include <cmath>
 
+#include "../common/false_alarm_budget.hpp"
 #include "../common/mean_change.hpp"
 #include "fdi/plugin.hpp"
 
@@ -22,12 +25,18 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
     s.Add("drift", 0.5, "input unit or sigma", "Drift nu: half the smallest change to detect")
         .Min(0.0);
     s.Add("threshold", 5.0, "input unit or sigma", "Alarm threshold h").Min(1e-12);
+    s.Optional("false_alarms_per_hour", ParamType::kDouble, "1/h",
+               "Calibrate h instead of `threshold`: the level the sums cross this often per "
+               "hour on the held-out fault-free data (tail extrapolation below what the data "
+               "show)")
+        .Min(1e-12);
     detail::DeclareScaleAndRestart(s, "Units of drift and threshold",
                                    "Restart both sums at 0 after each detection");
   }
 
   explicit TwoSidedCusum(const Params& p)
-      : MeanChangeDetector(p, detail::SigmaUnits(p)),
+      : MeanChangeDetector(p, detail::SigmaUnits(p), nullptr, p.Has("false_alarms_per_hour")),
+        budget_(p.Has("false_alarms_per_hour") ? p.GetDouble("false_alarms_per_hour") : 0.0),
         drift_(p.GetDouble("drift")),
         threshold_(p.GetDouble("threshold")),
         restart_(p.GetBool("restart")),
@@ -41,6 +50,17 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
   // nu and h in input units.
   nlohmann::json DoCalibrated() override {
     nu_ = drift_ * unit();
+    if (budget_ > 0.0) {
+      const double hours =
+          static_cast<double>(calibration_samples().size()) * sample_period() / 3600.0;
+      FDI_DEMAND(hours > 0.0, "a budget is calibrated after Prepare, on samples");
+      detail::BudgetThreshold b = detail::ThresholdFromPeaks(
+          detail::CusumPeaks(calibration_samples(), mu0(), nu_), hours, budget_, who());
+      h_ = b.threshold;
+      b.figures["drift"] = nu_;
+      b.figures["threshold"] = h_;
+      return b.figures;
+    }
     h_ = threshold_ * unit();
     return {{"drift", nu_}, {"threshold", h_}};
   }
@@ -62,6 +82,7 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
     return active;
   }
 
+  double budget_;  // false alarms per hour, 0: h from `threshold`
   double drift_;
   double threshold_;
   bool restart_;
@@ -76,5 +97,5 @@ class TwoSidedCusum final : public detail::MeanChangeDetector {
 
 }  // namespace fdi::plugins
 
-FDI_PLUGIN(fdi::plugins::TwoSidedCusum, "1.0.0",
+FDI_PLUGIN(fdi::plugins::TwoSidedCusum, "1.1.0",
            "Page's two-sided CUSUM for a change in mean of one channel (drift, threshold)")

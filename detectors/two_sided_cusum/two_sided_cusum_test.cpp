@@ -265,5 +265,82 @@ TEST(TwoSidedCusum, NegativeDriftAndZeroThresholdAreRejectedAtResolve) {
   EXPECT_EQ(ResolveError("drift = 0\nthreshold = 1e-12\nscale = sigma\n"), "");
 }
 
+// --- false_alarms_per_hour ---------------------------------------------------------------------
+
+// Alarms of the detector on `x`, one sample per second.
+int Alarms(ChangeDetector& d, const std::vector<double>& x) {
+  int alarms = 0;
+  bool was = false;
+  for (const double v : x) {
+    const bool active = Update(d, v).active;
+    alarms += active && !was;
+    was = active;
+  }
+  return alarms;
+}
+
+Instance<ChangeDetector> CalibratedOnBudget(double per_hour, const std::vector<double>& x) {
+  auto d = MakeCusum("target = 0\ndrift = 1\nrestart = true\nfalse_alarms_per_hour = " +
+                     std::to_string(per_hour) + "\n");
+  EXPECT_TRUE(d->needs_calibration());
+  EXPECT_TRUE(d->calibrates_on_held_out());
+  d->Prepare(1.0);
+  Calibrate(*d, x);
+  d->Reset();
+  return d;
+}
+
+TEST(TwoSidedCusum, BudgetThresholdGivesTheBudgetOnDataThatShowIt) {
+  // 200 h of N(0, 1) at 1 s, 1 alarm an hour: the data hold 200 alarms, no extrapolation.
+  const std::vector<double> x = Gaussian(720000, 0.0, 1.0, 21);
+  const auto d = CalibratedOnBudget(1.0, x);
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("method"), "empirical");
+  EXPECT_NEAR(c.at("hours").get<double>(), 200.0, 1e-9);
+  // The calibrated detector, run on the same data, alarms about 200 times.
+  const int alarms = Alarms(*d, x);
+  EXPECT_GT(alarms, 170);
+  EXPECT_LT(alarms, 230);
+  // And the reference recursion at that threshold agrees on each sample.
+  ReferenceCusum ref{0.0, 1.0, c.at("threshold").get<double>()};
+  d->Reset();
+  for (std::size_t k = 0; k < 20000; ++k) {
+    const bool expected = ref.Step(x[k]);
+    if (expected) ref.gp = ref.gn = 0.0;
+    ASSERT_EQ(Update(*d, x[k]).active, expected) << "k = " << k;
+  }
+}
+
+TEST(TwoSidedCusum, ExtrapolatedBudgetThresholdHoldsOnIndependentData) {
+  // Calibrated on 100 h for 0.05 alarms an hour (5 in the data: the tail is extrapolated), then
+  // run on 4000 independent hours: about 200 alarms. For N(0, 1) and drift 1 the tail of the
+  // excursion peaks decays as exp(-2 h) (Siegmund's approximation, exponent 2 nu / sigma^2).
+  const auto d = CalibratedOnBudget(0.05, Gaussian(360000, 0.0, 1.0, 22));
+  const nlohmann::json c = d->calibration();
+  EXPECT_EQ(c.at("method"), "exponential tail");
+  // The fitted decay: 50 peaks give it to about 15 %, and at finite levels the tail is steeper.
+  EXPECT_GT(c.at("tail_decay").get<double>(), 1.5);
+  EXPECT_LT(c.at("tail_decay").get<double>(), 3.5);
+  EXPECT_NEAR(c.at("extrapolation").get<double>(), 10.0, 1e-9);  // 50 / 100 h vs 0.05 / h
+  const int alarms = Alarms(*d, Gaussian(4000 * 3600, 0.0, 1.0, 23));
+  EXPECT_GT(alarms, 100) << alarms;
+  EXPECT_LT(alarms, 400) << alarms;
+  // A tenfold smaller budget raises the threshold by ln(10) over the decay's lower bound.
+  const auto tighter = CalibratedOnBudget(0.005, Gaussian(360000, 0.0, 1.0, 22));
+  EXPECT_NEAR(
+      tighter->calibration().at("threshold").get<double>() - c.at("threshold").get<double>(),
+      std::log(10.0) / c.at("tail_decay_low").get<double>(), 1e-9);
+}
+
+TEST(TwoSidedCusum, BudgetNeedsEnoughExcursions) {
+  auto d = MakeCusum("target = 0\ndrift = 1\nfalse_alarms_per_hour = 0.01\n");
+  d->Prepare(1.0);
+  const std::string message =
+      ::fdi::test::ErrorOf([&] { Calibrate(*d, Gaussian(100, 0.0, 1.0, 24)); });
+  EXPECT_THAT(message, HasSubstr("[detector.c] (plugin two_sided_cusum)"));
+  EXPECT_THAT(message, HasSubstr("at least 51 excursions"));
+  EXPECT_THAT(message, HasSubstr("calibrate_on"));
+}
+
 }  // namespace
 }  // namespace fdi

@@ -82,6 +82,10 @@ const ParamSchema& TrainSchema() {
     s.Add("data", ParamType::kList, "", "",
           "Sections [data.NAME] of fault-free plants (simulated or recorded) to train and "
           "calibrate on");
+    s.Add("calibrate_on", ParamType::kList, "", "",
+          "Sections [data.NAME] that stages calibrate on instead (data no model trains on, so "
+          "every row counts as held out): long fault-free runs for rare-event figures such as "
+          "a false-alarm rate; default: the held-out rows of `data`");
     s.Add("validation_fraction", 0.2, "1",
           "Share of each data source, taken from its end, held out for validation")
         .Min(0.0)

@@ -85,8 +85,11 @@ void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::siz
   Wiring w = Wire(source, stages, false);
   plan = PlanPass(slots, w);
   const std::uint64_t seed = data.seed() + i;
+  // A plant no model trained on is held out from its first row.
   const std::int64_t held_out_from =
-      HeldOutFrom(slots, source, seed, data.params().GetDouble("validation_fraction"), w.warmup);
+      data.trains_on(i) ? HeldOutFrom(slots, source, seed,
+                                      data.params().GetDouble("validation_fraction"), w.warmup)
+                        : 0;
   source.Start(seed);
   for (auto& slot : slots) slot.stage->Reset();
   const std::span<double> plant_out(w.bus.data() + w.plant_begin,
@@ -122,19 +125,29 @@ TrainingData::TrainingData(const Config& config, const PluginLoader& loader,
   present_ = config.Find("train") != nullptr;
   params_ = Resolve(config, "train", TrainSchema(), "", {});
   if (present_) resolved.push_back(params_);
-  const auto& data = params_.GetList("data");
-  for (const auto& name : data) {
-    if (config.Find(name) == nullptr || !name.starts_with("data.")) {
-      throw ConfigError(config.Origin("train") + ": [train] data names '" + name +
-                        "', which is not a [data.NAME] section of this config.");
+  const auto data = params_.GetList("data");
+  const auto calibrate_on = params_.GetList("calibrate_on");
+  for (const auto& [key, names] : {std::pair{"data", data}, {"calibrate_on", calibrate_on}}) {
+    for (const auto& name : names) {
+      if (config.Find(name) == nullptr || !name.starts_with("data.")) {
+        throw ConfigError(config.Origin("train") + ": [train] " + key + " names '" + name +
+                          "', which is not a [data.NAME] section of this config.");
+      }
     }
   }
+  const auto listed = [](const std::vector<std::string>& names, const std::string& section) {
+    return std::find(names.begin(), names.end(), section) != names.end();
+  };
   for (const auto& section : config.SectionsWithPrefix("data")) {
     OpenedStage opened = OpenStage(config, loader, section, Role::kPlant);
     resolved.push_back(opened.params);
-    if (std::find(data.begin(), data.end(), section) == data.end()) {
+    if (!listed(data, section) && !listed(calibrate_on, section)) {
       throw ConfigError(config.Origin(section) + ": [" + section +
-                        "] is not used: list it in [train] data.");
+                        "] is not used: list it in [train] data (or calibrate_on).");
+    }
+    if (listed(data, section)) training_.push_back(plugins_.size());
+    if (calibrate_on.empty() ? listed(data, section) : listed(calibrate_on, section)) {
+      calibration_.push_back(plugins_.size());
     }
     // Check now that the data plant provides what the stages read.
     const auto& plant = static_cast<const Plant&>(*opened.stage);
@@ -164,7 +177,7 @@ TrainingSet TrainingData::Assemble(const Model& model) const {
   const double fraction = params_.GetDouble("validation_fraction");
   std::vector<std::vector<double>> x_train, y_train, x_valid, y_valid;
   Eigen::VectorXd noise = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.targets().size()));
-  for (std::size_t i = 0; i < plugins_.size(); ++i) {
+  for (const std::size_t i : training_) {
     auto stage = MakePlant(i);
     auto& source = static_cast<Plant&>(*stage);
     const std::string who = source.who();
@@ -278,7 +291,7 @@ void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample
   for (std::size_t pass = 0; Pending(slots); ++pass) {
     FDI_DEMAND(pass <= slots.size(), "calibration passes are bounded by the stage count");
     PassPlan plan;
-    for (std::size_t i = 0; i < data.size(); ++i) {
+    for (const std::size_t i : data.calibration_plants()) {
       CalibrationRun(slots, data, i, sample_period, restart_after_warmup, stages, plan);
     }
     for (std::size_t s = 0; s < slots.size(); ++s) {

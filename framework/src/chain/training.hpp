@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -26,6 +27,14 @@ class TrainingData {
 
   /// Whether the config has a [train] section with data.
   bool has_data() const { return present_ && !plugins_.empty(); }
+  /// The data plants models train on (`data`) and those stages calibrate on (`calibrate_on`,
+  /// or `data`), as indices for MakePlant.
+  const std::vector<std::size_t>& training_plants() const { return training_; }
+  const std::vector<std::size_t>& calibration_plants() const { return calibration_; }
+  /// Whether data plant i is one models train on (else each of its rows is held out).
+  bool trains_on(std::size_t i) const {
+    return std::find(training_.begin(), training_.end(), i) != training_.end();
+  }
   const Params& params() const { return params_; }
   std::uint64_t seed() const { return static_cast<std::uint64_t>(params_.GetInt("seed")); }
   std::size_t size() const { return plugins_.size(); }
@@ -45,6 +54,7 @@ class TrainingData {
   Params params_;
   std::vector<std::pair<std::string, std::shared_ptr<const Plugin>>> plugins_;
   std::vector<Params> data_params_;
+  std::vector<std::size_t> training_, calibration_;
 };
 
 /// Trains every trainable model on `data`, saves each to its file and logs figures to `log`.
