@@ -40,3 +40,16 @@ endforeach()
 target_compile_definitions(paper_bench PRIVATE
   FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
   FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")
+
+# The ship's residual bank (examples/ship/isolation.ini), loaded as plugins from the build tree's
+# plugin folder, against its plant. See bank_bench.cpp.
+set(FDI_BANK_PLUGINS ship_propulsion mlp difference two_sided_cusum)
+add_executable(bank_bench bank_bench.cpp)
+target_link_libraries(bank_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags)
+target_include_directories(bank_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+foreach(plugin IN LISTS FDI_BANK_PLUGINS)
+  add_dependencies(bank_bench fdi_plugin_${plugin})
+endforeach()
+target_compile_definitions(bank_bench PRIVATE
+  FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
+  FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")

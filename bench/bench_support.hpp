@@ -1,8 +1,9 @@
 #pragma once
 
-// What the fdi benchmarks share: Google Benchmark started with interleaved repetitions, and a
+// What the fdi benchmarks share: Google Benchmark started with interleaved repetitions, a
 // console reporter that keeps the median (and fastest) repetition of each benchmark for the
-// ratios a program prints at its end.
+// ratios a program prints at its end, and a chain's config copied with its scenarios, its plant
+// made alone and timed as the chain drives it.
 
 #include <benchmark/benchmark.h>
 
@@ -17,7 +18,15 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+#include <span>
+#include <stdexcept>
+#include <utility>
+
 #include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/loader.hpp"
+#include "fdi/stage.hpp"
 
 namespace fdi::bench {
 
@@ -90,6 +99,57 @@ inline void BM_ChainRun(benchmark::State& state, fdi::Chain* chain, std::uint64_
   for (auto _ : state) {
     fdi::RunResult result = chain->Run(seed);
     benchmark::DoNotOptimize(result);
+  }
+  CountSamples(state, samples);
+}
+
+/// A plant made from the [plant] section of `config` through `loader`, as the chain makes it.
+inline fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader,
+                                           const fdi::Config& config) {
+  const auto plugin = loader.Open(config.Value("plant", "plugin"));
+  const fdi::Params params = fdi::Resolve(config, "plant", plugin->schema(), plugin->name());
+  fdi::Instance<fdi::Stage> stage = plugin->Create(params);
+  auto* plant = dynamic_cast<fdi::Plant*>(stage.get());
+  if (plant == nullptr) throw std::runtime_error(plugin->name() + " is not a plant");
+  fdi::StageDeleter deleter = stage.get_deleter();
+  stage.release();
+  return fdi::Instance<fdi::Plant>(plant, std::move(deleter));
+}
+
+/// Copies `source` (a chain config) and every scenario file its sections name into `dir`, so the
+/// chain's relative paths (the model file among them) land there. Returns the copy.
+inline std::filesystem::path CopyConfig(const std::filesystem::path& source,
+                                        const std::filesystem::path& dir) {
+  const fdi::Config config = fdi::Config::FromFile(source);
+  std::filesystem::copy_file(source, dir / source.filename());
+  for (const auto& section : config.sections()) {
+    const std::string scenario = config.Value(section.name, "scenario");
+    if (scenario.empty()) continue;
+    const std::filesystem::path to = dir / scenario;
+    if (std::filesystem::exists(to)) continue;
+    std::filesystem::create_directories(to.parent_path());
+    std::filesystem::copy_file(source.parent_path() / scenario, to);
+  }
+  return dir / source.filename();
+}
+
+/// Start and the whole scenario per iteration, as Chain::Run drives the plant.
+inline void BM_Plant(benchmark::State& state, fdi::Plant* plant, std::uint64_t seed,
+                     std::int64_t samples) {
+  std::vector<double> out(plant->outputs().size());
+  const std::span<double> span(out);
+  for (auto _ : state) {
+    plant->Start(seed);
+    std::int64_t k = 0;
+    while (plant->Step(span)) {
+      benchmark::DoNotOptimize(out.data());
+      benchmark::ClobberMemory();
+      ++k;
+    }
+    if (k != samples) {
+      state.SkipWithError("the plant gave another number of samples than the chain");
+      break;
+    }
   }
   CountSamples(state, samples);
 }

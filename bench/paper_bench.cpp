@@ -200,18 +200,6 @@ ExactFigures MeasureExact(fdi::lemma1::Bounder& bounder, const Points& points) {
   return f;
 }
 
-// A plant made from the [plant] section of `config` through `loader`, as the chain makes it.
-fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader, const fdi::Config& config) {
-  const auto plugin = loader.Open(config.Value("plant", "plugin"));
-  const fdi::Params params = fdi::Resolve(config, "plant", plugin->schema(), plugin->name());
-  fdi::Instance<fdi::Stage> stage = plugin->Create(params);
-  auto* plant = dynamic_cast<fdi::Plant*>(stage.get());
-  if (plant == nullptr) throw std::runtime_error(plugin->name() + " is not a plant");
-  fdi::StageDeleter deleter = stage.get_deleter();
-  stage.release();
-  return fdi::Instance<fdi::Plant>(plant, std::move(deleter));
-}
-
 // The window means of the network's inputs over a run of `plant` with `seed`, as lemma1_threshold
 // takes them with window = hop = kWindow: one per window of samples [w kWindow, (w + 1) kWindow),
 // the delayed taps (e.g. U_m[-25]) read `delay` samples back. Windows reaching before sample 0
@@ -301,43 +289,6 @@ double CheckWindowMeans(fdi::Chain& chain, std::uint64_t seed, fdi::lemma1::Boun
   return worst;
 }
 
-// Start and the whole scenario per iteration, as Chain::Run drives the plant.
-void BM_Plant(benchmark::State& state, fdi::Plant* plant, std::uint64_t seed,
-              std::int64_t samples) {
-  std::vector<double> out(plant->outputs().size());
-  const std::span<double> span(out);
-  for (auto _ : state) {
-    plant->Start(seed);
-    std::int64_t k = 0;
-    while (plant->Step(span)) {
-      benchmark::DoNotOptimize(out.data());
-      benchmark::ClobberMemory();
-      ++k;
-    }
-    if (k != samples) {
-      state.SkipWithError("the plant gave another number of samples than the chain");
-      break;
-    }
-  }
-  fdi::bench::CountSamples(state, samples);
-}
-
-// Copies `source` (a chain config) and every scenario file its sections name into `dir`, so the
-// chain's relative paths (the model file among them) land there. Returns the copy.
-fs::path CopyConfig(const fs::path& source, const fs::path& dir) {
-  const fdi::Config config = fdi::Config::FromFile(source);
-  fs::copy_file(source, dir / source.filename());
-  for (const auto& section : config.sections()) {
-    const std::string scenario = config.Value(section.name, "scenario");
-    if (scenario.empty()) continue;
-    const fs::path to = dir / scenario;
-    if (fs::exists(to)) continue;
-    fs::create_directories(to.parent_path());
-    fs::copy_file(source.parent_path() / scenario, to);
-  }
-  return dir / source.filename();
-}
-
 // "1.23 us" or "456 ns" for seconds.
 std::string Duration(double seconds) {
   const double ns = seconds * 1e9;
@@ -361,7 +312,8 @@ int Main(int argc, char** argv) {
 
   // The paper chain, trained once.
   TempDir dir;
-  const fs::path ini = CopyConfig(fs::path(FDI_SHIP_EXAMPLES_FOR_BENCH) / "paper.ini", dir.path());
+  const fs::path ini =
+      fdi::bench::CopyConfig(fs::path(FDI_SHIP_EXAMPLES_FOR_BENCH) / "paper.ini", dir.path());
   fs::create_directories(dir.path() / "models");
   const fdi::Config config = fdi::Config::FromFile(ini);
   const fdi::PluginLoader loader({FDI_BUILD_PLUGIN_DIR_FOR_BENCH}, /*use_environment=*/false);
@@ -400,7 +352,7 @@ int Main(int argc, char** argv) {
     if (view->inputs[static_cast<std::size_t>(i)] == "Y_m") y_m = i;
   }
   if (y_m < 0) throw std::runtime_error("the paper network does not read Y_m");
-  fdi::Instance<fdi::Plant> plant = MakePlant(loader, config);
+  fdi::Instance<fdi::Plant> plant = fdi::bench::MakePlant(loader, config);
   const Points windows = WindowMeans(*plant, seed, *view, y_m);
   fdi::lemma1::Bounder paper(*view, 0, {y_m});
   const ExactFigures paper_exact = MeasureExact(paper, windows);
@@ -440,7 +392,7 @@ int Main(int argc, char** argv) {
   add("BM_ExactPaper", BM_Bound, &paper, &windows, Method::kExact)->Unit(benchmark::kNanosecond);
   add("BM_Chain", fdi::bench::BM_ChainRun, chain.get(), seed, samples)
       ->Unit(benchmark::kMillisecond);
-  add("BM_Plant", BM_Plant, plant.get(), seed, samples)->Unit(benchmark::kMillisecond);
+  add("BM_Plant", fdi::bench::BM_Plant, plant.get(), seed, samples)->Unit(benchmark::kMillisecond);
 
   fdi::bench::MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);

@@ -69,6 +69,19 @@ target_include_directories(fdi_paper_chain_test PRIVATE support)
 target_compile_definitions(fdi_paper_chain_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(fdi_paper_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
+# The ship's residual bank (examples/ship/isolation.ini) trained briefly and run on its test
+# scenario. Not under the sanitizers: unoptimised, its training and 100 calibration hours take
+# tens of minutes there.
+if(NOT FDI_SANITIZE)
+  add_executable(fdi_bank_chain_test bank_chain_test.cpp)
+  target_link_libraries(fdi_bank_chain_test PRIVATE fdi GTest::gtest_main fdi_dev_flags
+    fdi_ship_propulsion_builtin fdi_mlp_builtin fdi_difference_builtin
+    fdi_two_sided_cusum_builtin)
+  target_include_directories(fdi_bank_chain_test PRIVATE support)
+  target_compile_definitions(fdi_bank_chain_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(fdi_bank_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()
+
 # fdi bench campaigns: figures, confusion matrices, dummies, thread counts, shards, the report
 # folder (ship plant, linear model).
 add_executable(fdi_bench_test bench_test.cpp bench_output_test.cpp bench_confusion_test.cpp)

@@ -1,0 +1,73 @@
+// The ship's residual bank end to end (examples/ship/isolation.ini: ship plant, three MLP
+// relations, normalised residuals, CUSUMs with thresholds from a false-alarm budget, signed
+// signatures, the isolation window): trained briefly on the config's own training data,
+// calibrated on its 100 fault-free hours, then run on its test scenario, where the simulator's
+// fault flags say which fault is on. Every one of the six episodes must be detected and isolated
+// as its own class, with no false alarm, for several noise seeds.
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/loader.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kShip = fs::path(FDI_SOURCE_DIR) / "examples" / "ship";
+constexpr const char* kModels[] = {"model.fuel", "model.hull", "model.pitch"};
+
+// isolation.ini with its model files in `dir` and a short training (one restart, 80 epochs).
+std::unique_ptr<Chain> Build(const test::TempDir& dir) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  Config config = Config::FromFile(kShip / "isolation.ini");
+  for (const char* model : kModels) {
+    const std::string m(model);
+    config.Override(m + ".file=" + (dir / (m + ".json")).string());
+    config.Override(m + ".restarts=1");
+    config.Override(m + ".epochs=80");
+  }
+  return Chain::Build(config, loader);
+}
+
+TEST(BankChain, DetectsAndIsolatesEveryFaultOfTheTestRunWithoutFalseAlarms) {
+  test::TempDir dir;
+  {
+    auto chain = Build(dir);
+    std::ostringstream log;
+    chain->Train(log);
+  }
+  auto chain = Build(dir);
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const MetricsSummary m = chain->Run(seed).metrics;
+    ASSERT_EQ(m.episodes.size(), 6u);
+    for (const auto& e : m.episodes) {
+      EXPECT_TRUE(e.detected) << e.fault << " at " << e.start_s << " s";
+      EXPECT_EQ(e.isolated_as, e.fault) << e.fault << " at " << e.start_s << " s";
+      // The leak builds up over its 100 s rise; the others show within seconds.
+      EXPECT_LE(e.delay_s, e.fault == "pitch_leak" ? 150.0 : 30.0) << e.fault;
+    }
+    EXPECT_EQ(m.false_alarms, 0);
+    EXPECT_EQ(m.blind_time_s, 0.0);
+  }
+  // Each detector's threshold came from its budget, extrapolated from the calibration data.
+  const nlohmann::json c = chain->calibration();
+  for (const char* detector :
+       {"detector.fuel", "detector.hull", "detector.pitch_jump", "detector.pitch_drift"}) {
+    EXPECT_EQ(c.at(detector).at("false_alarms_per_hour").get<double>(), 0.002) << detector;
+    EXPECT_NEAR(c.at(detector).at("hours").get<double>(), 100.0, 0.1) << detector;
+  }
+}
+
+}  // namespace
+}  // namespace fdi
