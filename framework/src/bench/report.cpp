@@ -58,7 +58,8 @@ const std::string kLineColours =
     "set style line 7 lc rgb \"#e377c2\"\nset style line 8 lc rgb \"#7f7f7f\"\n"
     "set style line 9 lc rgb \"#bcbd22\"\nset style line 10 lc rgb \"#17becf\"\n"
     "set style line 11 lc rgb \"#000000\"\nset style line 12 lc rgb \"#aec7e8\"\n";
-// Where a chain without false alarms sits on the curve's log axis.
+// Where a chain without false alarms sits on the curve's log axis: here, or at half the smallest
+// rate of the campaign's chains when that is lower.
 constexpr double kNoFalseAlarm = 0.01;
 
 std::string BenchCsv(const std::vector<BenchFigures>& figures) {
@@ -134,7 +135,7 @@ struct ChainFigures {
   }
 };
 
-std::string CurveScriptHead(const BenchResults& results) {
+std::string CurveScriptHead(const BenchResults& results, double no_false_alarm) {
   return "# fdi bench: detection rate of " + results.target +
          " against false alarms per hour, per chain (written by fdi bench; `gnuplot "
          "curve.gp`).\n"
@@ -142,7 +143,7 @@ std::string CurveScriptHead(const BenchResults& results) {
          "set title " +
          GnuplotString("Campaign " + results.campaign + ": " + results.target) +
          "\nset xlabel \"false alarms per hour of fault-free time (log; none drawn at " +
-         Full(kNoFalseAlarm) +
+         Full(no_false_alarm) +
          ")\"\nset logscale x\nset ylabel \"detection rate\"\nset yrange [-0.02:1.05]\n"
          "set key outside right\nset grid\n" +
          kLineColours;
@@ -157,8 +158,14 @@ void WriteCurve(const BenchResults& results, const ChainFigures& figures, const 
       families.push_back(c.family);
     }
   }
+  // Chains without a false alarm are drawn on the log axis below every chain that has some.
+  double no_false_alarm = kNoFalseAlarm;
+  for (const auto& c : results.chains) {
+    const double fa = figures.false_alarms_per_hour(c.name);
+    if (fa > 0.0 && std::isfinite(fa)) no_false_alarm = std::min(no_false_alarm, fa / 2.0);
+  }
   std::string curve = "family,sweep_key,sweep_value,chain,false_alarms_per_hour,detection_rate\n";
-  std::string curve_gp = CurveScriptHead(results);
+  std::string curve_gp = CurveScriptHead(results, no_false_alarm);
   std::string plots;
   for (std::size_t k = 0; k < families.size(); ++k) {
     std::string block = "$f" + std::to_string(k) + " << EOD\n";
@@ -171,7 +178,7 @@ void WriteCurve(const BenchResults& results, const ChainFigures& figures, const 
       curve += CsvField(c.family) + "," + CsvField(c.sweep_key) + "," + CsvField(c.sweep_value) +
                "," + CsvField(c.name) + "," + Full(fa) + "," + Full(rate) + "\n";
       if (std::isfinite(fa) && std::isfinite(rate)) {
-        block += Full(std::max(fa, kNoFalseAlarm)) + " " + Full(rate) + "\n";
+        block += Full(fa > 0.0 ? fa : no_false_alarm) + " " + Full(rate) + "\n";
         ++points;
       }
     }
