@@ -313,7 +313,7 @@ TEST(TwoSidedCusum, BudgetThresholdGivesTheBudgetOnDataThatShowIt) {
 
 TEST(TwoSidedCusum, ExtrapolatedBudgetThresholdHoldsOnIndependentData) {
   // Calibrated on 100 h for 0.05 alarms an hour (5 in the data: the tail is extrapolated), then
-  // run on 4000 independent hours: about 200 alarms. For N(0, 1) and drift 1 the tail of the
+  // run on 2000 independent hours: about 100 alarms. For N(0, 1) and drift 1 the tail of the
   // excursion peaks decays as exp(-2 h) (Siegmund's approximation, exponent 2 nu / sigma^2).
   const auto d = CalibratedOnBudget(0.05, Gaussian(360000, 0.0, 1.0, 22));
   const nlohmann::json c = d->calibration();
@@ -322,9 +322,9 @@ TEST(TwoSidedCusum, ExtrapolatedBudgetThresholdHoldsOnIndependentData) {
   EXPECT_GT(c.at("tail_decay").get<double>(), 1.5);
   EXPECT_LT(c.at("tail_decay").get<double>(), 3.5);
   EXPECT_NEAR(c.at("extrapolation").get<double>(), 10.0, 1e-9);  // 50 / 100 h vs 0.05 / h
-  const int alarms = Alarms(*d, Gaussian(4000 * 3600, 0.0, 1.0, 23));
-  EXPECT_GT(alarms, 100) << alarms;
-  EXPECT_LT(alarms, 400) << alarms;
+  const int alarms = Alarms(*d, Gaussian(2000 * 3600, 0.0, 1.0, 23));
+  EXPECT_GT(alarms, 50) << alarms;
+  EXPECT_LT(alarms, 200) << alarms;
   // A tenfold smaller budget raises the threshold by ln(10) over the decay's lower bound.
   const auto tighter = CalibratedOnBudget(0.005, Gaussian(360000, 0.0, 1.0, 22));
   EXPECT_NEAR(

@@ -58,8 +58,8 @@ const std::string kLineColours =
     "set style line 7 lc rgb \"#e377c2\"\nset style line 8 lc rgb \"#7f7f7f\"\n"
     "set style line 9 lc rgb \"#bcbd22\"\nset style line 10 lc rgb \"#17becf\"\n"
     "set style line 11 lc rgb \"#000000\"\nset style line 12 lc rgb \"#aec7e8\"\n";
-// Where a chain without false alarms sits on the curve's log axis: here, or at half the smallest
-// rate of the campaign's chains when that is lower.
+// Where a chain without false alarms sits on the curve's log axis: here, or lower, at half the
+// power of ten below the smallest rate of the campaign's chains.
 constexpr double kNoFalseAlarm = 0.01;
 
 std::string BenchCsv(const std::vector<BenchFigures>& figures) {
@@ -143,7 +143,7 @@ std::string CurveScriptHead(const BenchResults& results, double no_false_alarm) 
          "set title " +
          GnuplotString("Campaign " + results.campaign + ": " + results.target) +
          "\nset xlabel \"false alarms per hour of fault-free time (log; none drawn at " +
-         Full(no_false_alarm) +
+         parse::Format(no_false_alarm) +
          ")\"\nset logscale x\nset ylabel \"detection rate\"\nset yrange [-0.02:1.05]\n"
          "set key outside right\nset grid\n" +
          kLineColours;
@@ -162,7 +162,9 @@ void WriteCurve(const BenchResults& results, const ChainFigures& figures, const 
   double no_false_alarm = kNoFalseAlarm;
   for (const auto& c : results.chains) {
     const double fa = figures.false_alarms_per_hour(c.name);
-    if (fa > 0.0 && std::isfinite(fa)) no_false_alarm = std::min(no_false_alarm, fa / 2.0);
+    if (fa > 0.0 && std::isfinite(fa)) {
+      no_false_alarm = std::min(no_false_alarm, 0.5 * std::pow(10.0, std::floor(std::log10(fa))));
+    }
   }
   std::string curve = "family,sweep_key,sweep_value,chain,false_alarms_per_hour,detection_rate\n";
   std::string curve_gp = CurveScriptHead(results, no_false_alarm);
