@@ -25,31 +25,28 @@ foreach(bench fdi_chain_bench ship_bench)
   target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
 
-# The paper's method (examples/ship/paper.ini): the Lemma-1 bounds box, vertices and exact on
-# their own (bounds.cpp linked in through fdi_lemma1_threshold_builtin), and the whole chain,
-# loaded as plugins from the build tree's plugin folder, against its plant. See paper_bench.cpp.
-set(FDI_PAPER_PLUGINS ship_propulsion mlp difference lemma1_threshold adaptive_cusum)
-add_executable(paper_bench paper_bench.cpp)
-target_link_libraries(paper_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
-                      fdi_lemma1_threshold_builtin)
-target_include_directories(paper_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
-                           ${PROJECT_SOURCE_DIR}/detectors/lemma1_threshold)
-foreach(plugin IN LISTS FDI_PAPER_PLUGINS)
-  add_dependencies(paper_bench fdi_plugin_${plugin})
-endforeach()
-target_compile_definitions(paper_bench PRIVATE
-  FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
-  FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")
+# A benchmark of a ship chain of examples/ship, its plugins loaded from the build tree's plugin
+# folder (which building the benchmark builds).
+function(fdi_add_ship_chain_bench name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "PLUGINS")
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  foreach(plugin IN LISTS arg_PLUGINS)
+    add_dependencies(${name} fdi_plugin_${plugin})
+  endforeach()
+  target_compile_definitions(${name} PRIVATE
+    FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
+    FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")
+endfunction()
 
-# The ship's residual bank (examples/ship/isolation.ini), loaded as plugins from the build tree's
-# plugin folder, against its plant. See bank_bench.cpp.
-set(FDI_BANK_PLUGINS ship_propulsion mlp difference two_sided_cusum)
-add_executable(bank_bench bank_bench.cpp)
-target_link_libraries(bank_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags)
-target_include_directories(bank_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-foreach(plugin IN LISTS FDI_BANK_PLUGINS)
-  add_dependencies(bank_bench fdi_plugin_${plugin})
-endforeach()
-target_compile_definitions(bank_bench PRIVATE
-  FDI_BUILD_PLUGIN_DIR_FOR_BENCH="${FDI_BUILD_PLUGIN_DIR}"
-  FDI_SHIP_EXAMPLES_FOR_BENCH="${PROJECT_SOURCE_DIR}/examples/ship")
+# The paper's method (examples/ship/paper.ini): the Lemma-1 bounds box, vertices and exact on
+# their own (bounds.cpp linked in through fdi_lemma1_threshold_builtin), and the whole chain
+# against its plant. See paper_bench.cpp.
+fdi_add_ship_chain_bench(paper_bench
+  PLUGINS ship_propulsion mlp difference lemma1_threshold adaptive_cusum)
+target_link_libraries(paper_bench PRIVATE fdi_lemma1_threshold_builtin)
+target_include_directories(paper_bench PRIVATE ${PROJECT_SOURCE_DIR}/detectors/lemma1_threshold)
+
+# The ship's residual bank (examples/ship/isolation.ini) against its plant. See bank_bench.cpp.
+fdi_add_ship_chain_bench(bank_bench PLUGINS ship_propulsion mlp difference two_sided_cusum)
