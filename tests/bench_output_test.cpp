@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <memory>
@@ -60,8 +62,9 @@ TEST(BenchOutput, AScratchFolderIsItsOwnAndGoesWithEverythingInIt) {
     const std::string name = a.path().filename().string();
     EXPECT_EQ(a.path(), fs::temp_directory_path() / name);
     EXPECT_EQ(name.substr(0, 10), "fdi-bench-");
-    EXPECT_EQ(name.size(), 16u);
+    EXPECT_THAT(name, testing::EndsWith(".fdi-tmp." + std::to_string(::getpid())));
     ASSERT_TRUE(fs::is_directory(a.path()));
+    EXPECT_TRUE(IsFdiFolder(a.path()));
     fs::create_directories(a.path() / "training-1");
     test::WriteText(a.path() / "training-1" / "model.json", "{}");
   }
@@ -119,8 +122,14 @@ TEST(BenchOutput, TheReportFolderIsRefusedIfItExistsUnlessForcedAndWrittenWhole)
               RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, false, table);
             }),
             RunFolderExists(folder));
+  // Not written by fdi: not replaced, even with --force.
+  EXPECT_THAT(test::ConfigErrorOf([&] {
+                RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, true, table);
+              }),
+              HasSubstr("--force does not replace it"));
   EXPECT_EQ(table.str(), "");  // refused before any run
   EXPECT_EQ(test::ReadText(folder / "keep"), "old");
+  test::WriteText(folder / kFolderMarker, "");
 
   const BenchWritten written =
       RunBenchToFolder(c->campaign, Loader(), BenchOptions{}, folder, true, table);
@@ -167,11 +176,19 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   BenchOptions options;
   options.shard_count = 2;
   EXPECT_EQ(test::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, false); }),
-            "'" + s1.string() +
+            "The shard file '" + s1.string() +
                 "' exists already; pass --force to replace it, or -o to pick "
                 "another.");
+  // Not a shard file: not replaced, even with --force.
+  EXPECT_THAT(
+      test::ConfigErrorOf([&] { RunShardToFile(c->campaign, Loader(), options, s1, true); }),
+      HasSubstr("is not a shard file of fdi bench, so --force does not replace it"));
   EXPECT_EQ(test::ReadText(s1), "old");
   // Two jobs (one chain, two runs): the first shard runs job 0, the second job 1.
+  fs::remove(s1);
+  EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s1, false).jobs,
+            std::vector<std::int64_t>{0});
+  // A shard file is replaced with --force.
   EXPECT_EQ(RunShardToFile(c->campaign, Loader(), options, s1, true).jobs,
             std::vector<std::int64_t>{0});
   options.shard_index = 1;

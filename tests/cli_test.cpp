@@ -187,7 +187,7 @@ TEST(Cli, BenchCampaignShardsMergeToTheUnshardedReport) {
 
   const Result missing =
       Fdi("bench merge " + (dir / "s1.json").string() + " -o " + (dir / "m2").string());
-  EXPECT_EQ(missing.status, 1);
+  EXPECT_EQ(missing.status, 2);
   EXPECT_THAT(missing.output, HasSubstr("the shards miss job 1 of 20"));
   const Result bad_shard = Fdi("bench " + campaign + " --shard 3/2");
   EXPECT_EQ(bad_shard.status, 2);

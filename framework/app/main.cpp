@@ -1,5 +1,6 @@
 // The `fdi` command: plugins, check, simulate, train, run, bench.
-// Exit status: 0 success, 2 bad usage or config, 1 a failure while running.
+// Exit status: 0 success, 2 bad usage, config or input file, 1 a failure while running,
+// 128 + N when stopped by signal N (130 for SIGINT, 143 for SIGTERM).
 
 #include <algorithm>
 #include <filesystem>
@@ -11,13 +12,19 @@
 
 #include <boost/program_options.hpp>
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <thread>
 
 #include "fdi/bench.hpp"
 #include "fdi/bench_output.hpp"
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
 #include "fdi/error.hpp"
+#include "fdi/io.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/run.hpp"
 
@@ -44,8 +51,9 @@ commands:
   bench CAMPAIGN|CONFIG... run chains over many scenarios in parallel; print and write one
                           comparison table, CSV, JSON and plots (merge: join shards)
 
-`fdi COMMAND --help` describes a command's options. Exit status: 0 success, 2 bad usage or
-config, 1 a failure while running.
+`fdi COMMAND --help` describes a command's options. Exit status: 0 success, 2 bad usage,
+config or input file, 1 a failure while running, 130 or 143 when stopped by Ctrl-C (SIGINT) or
+SIGTERM; a stopped command removes what it had begun to write.
 )";
 
 // Options every command that reads a config takes.
@@ -217,7 +225,8 @@ int Simulate(const std::vector<std::string>& args) {
   const std::uint64_t seed =
       vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
   const std::string file = vm["output"].as<std::string>();
-  const auto n = fdi::SimulateToCsv(chain->plant(), file, vm.count("force") > 0, seed);
+  const auto n =
+      fdi::SimulateToCsv(chain->plant(), file, vm.count("force") > 0, seed, chain->input_files());
   std::cout << "wrote " << n << " samples to " << file << "\n";
   return kOk;
 }
@@ -390,6 +399,25 @@ int Bench(const std::vector<std::string>& args) {
   return kOk;
 }
 
+// SIGINT, SIGTERM and SIGHUP are blocked in every thread and taken by one that waits for them:
+// it removes what the command had begun to write (fdi::RemoveTemporaries) and exits 128 + N.
+void HandleStopSignals(const std::string& command) {
+  static sigset_t stops;
+  sigemptyset(&stops);
+  for (const int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, s);
+  pthread_sigmask(SIG_BLOCK, &stops, nullptr);
+  std::thread([command] {
+    int signal = 0;
+    while (sigwait(&stops, &signal) != 0) {
+    }
+    const int removed = fdi::RemoveTemporaries();
+    std::fprintf(stderr, "\nfdi %s: stopped by SIG%s; %d unfinished output%s removed.\n",
+                 command.c_str(), sigabbrev_np(signal), removed, removed == 1 ? "" : "s");
+    std::fflush(stderr);
+    _exit(128 + signal);
+  }).detach();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -404,6 +432,7 @@ int main(int argc, char** argv) {
   }
   const std::string command = args[0];
   args.erase(args.begin());
+  HandleStopSignals(command);
   try {
     if (command == "plugins") return Plugins(args);
     if (command == "check") return Check(args);
@@ -417,6 +446,9 @@ int main(int argc, char** argv) {
     std::cerr << "fdi " << command << ": " << e.what() << " (see fdi " << command << " --help)\n";
     return kBadUsage;
   } catch (const fdi::ConfigError& e) {
+    std::cerr << "fdi " << command << ": " << e.what() << "\n";
+    return kBadUsage;
+  } catch (const fdi::DataError& e) {
     std::cerr << "fdi " << command << ": " << e.what() << "\n";
     return kBadUsage;
   } catch (const std::exception& e) {

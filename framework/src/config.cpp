@@ -44,7 +44,9 @@ Config Config::FromFile(const fs::path& file) {
     throw ConfigError("Cannot read the config file '" + file.string() + "'.");
   }
   const fs::path dir = fs::absolute(file).parent_path();
-  return FromText(text, file.string(), dir);
+  Config config = FromText(text, file.string(), dir);
+  config.files_.insert(config.files_.begin(), file);
+  return config;
 }
 
 Config Config::FromText(std::string_view text, const std::string& name, const fs::path& base_dir) {
@@ -149,6 +151,7 @@ void Config::Include(int depth) {
   if (own == nullptr) return;
   const ConfigSection section = *own;
   std::erase_if(sections_, [](const ConfigSection& s) { return s.name == "config"; });
+  Reindex();
   const ConfigEntry* include = nullptr;
   std::vector<const ConfigEntry*> drops;
   for (const auto& entry : section.entries) {
@@ -186,6 +189,8 @@ void Config::Include(int depth) {
                       "': cannot read '" + file.string() + "'.");
   }
   Config base = FromText(text, file.string(), file.parent_path(), depth + 1);
+  files_.push_back(file);
+  files_.insert(files_.end(), base.files_.begin(), base.files_.end());
   for (const ConfigEntry* drop : drops) {
     for (const auto& name : parse::Words(drop->value)) {
       if (base.Find(name) == nullptr) {
@@ -193,6 +198,7 @@ void Config::Include(int depth) {
                           file.string() + "' has no section [" + name + "].");
       }
       std::erase_if(base.sections_, [&](const ConfigSection& s) { return s.name == name; });
+      base.Reindex();
     }
   }
   // This file's keys replace the included file's, key by key; its new sections follow.
@@ -205,14 +211,19 @@ void Config::Include(int depth) {
     into.entries.insert(into.entries.end(), mine.entries.begin(), mine.entries.end());
   }
   sections_ = std::move(base.sections_);
+  Reindex();
 }
 
 ConfigSection& Config::Section(const std::string& name, const std::string& origin) {
-  for (auto& s : sections_) {
-    if (s.name == name) return s;
-  }
+  if (const auto it = index_.find(name); it != index_.end()) return sections_[it->second];
+  index_.emplace(name, sections_.size());
   sections_.push_back(ConfigSection{name, origin, {}});
   return sections_.back();
+}
+
+void Config::Reindex() {
+  index_.clear();
+  for (std::size_t i = 0; i < sections_.size(); ++i) index_.emplace(sections_[i].name, i);
 }
 
 Config::Config(std::string name, fs::path base_dir)
@@ -262,10 +273,8 @@ void Config::Override(std::string_view assignment) {
 }
 
 const ConfigSection* Config::Find(std::string_view section) const {
-  for (const auto& s : sections_) {
-    if (s.name == section) return &s;
-  }
-  return nullptr;
+  const auto it = index_.find(section);
+  return it == index_.end() ? nullptr : &sections_[it->second];
 }
 
 std::vector<std::string> Config::SectionsWithPrefix(std::string_view prefix) const {

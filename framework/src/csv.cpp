@@ -321,6 +321,11 @@ void CsvWriter::Write(std::span<const double> values) {
   }
 }
 
+std::uint64_t CsvWriter::bytes() const {
+  const long flushed = stream_ != nullptr ? std::ftell(stream_) : 0;
+  return static_cast<std::uint64_t>(flushed > 0 ? flushed : 0) + used_;
+}
+
 void CsvWriter::Flush() {
   if (used_ == 0) return;
   const std::size_t size = std::exchange(used_, 0);

@@ -294,6 +294,19 @@ std::vector<std::string> Params::GetList(std::string_view name) const {
 std::filesystem::path Params::GetPath(std::string_view name) const {
   return Raw(name, ParamType::kPath).back();
 }
+std::vector<std::pair<std::string, std::filesystem::path>> Params::Paths() const {
+  std::vector<std::pair<std::string, std::filesystem::path>> paths;
+  if (schema_ == nullptr) return paths;
+  for (const auto& [key, values] : values_) {
+    const ParamSpec* spec = schema_->Find(key);
+    if (spec == nullptr || spec->type() != ParamType::kPath) continue;
+    for (const auto& value : values) {
+      if (!value.empty()) paths.emplace_back(key, value);
+    }
+  }
+  return paths;
+}
+
 const std::vector<std::string>& Params::GetAll(std::string_view name) const {
   FDI_DEMAND(schema_ != nullptr && schema_->Find(name) != nullptr,
              "a plugin reads only parameters it declared");

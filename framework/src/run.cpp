@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -52,6 +53,7 @@ nlohmann::json MakeSummary(const Chain& chain, const RunResult& result) {
 }
 
 RunResult RunToFolder(Chain& chain, const fs::path& folder, bool force, std::uint64_t seed) {
+  RefuseInput(folder, chain.input_files(), "The run folder");
   RunFolder run(folder, force);
   chain.Ready();
   std::vector<std::string> header = chain.channel_names();
@@ -68,17 +70,36 @@ RunResult RunToFolder(Chain& chain, const fs::path& folder, bool force, std::uin
   return result;
 }
 
-std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::uint64_t seed) {
-  std::error_code ec;
-  if (fs::exists(file, ec) && !force) {
-    throw ConfigError("'" + file.string() +
-                      "' exists already; pass --force to replace it, or -o to pick another.");
-  }
+namespace {
+// Whether `file` starts with the line `header` (comma-separated), as simulate writes it.
+bool HasHeader(const fs::path& file, const std::vector<std::string>& header) {
+  std::string expected;
+  for (std::size_t i = 0; i < header.size(); ++i) expected += (i > 0 ? "," : "") + header[i];
+  std::ifstream in(file, std::ios::binary);
+  std::string line(expected.size() + 1, '\0');
+  in.read(line.data(), static_cast<std::streamsize>(line.size()));
+  line.resize(static_cast<std::size_t>(in.gcount()));
+  return line == expected + "\n";
+}
+}  // namespace
+
+std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::uint64_t seed,
+                           std::span<const InputFile> inputs) {
   const double ts = plant.plant_sample_period();
   std::vector<std::string> header{"t"};
   for (const auto& out : plant.outputs()) header.push_back(out.name);
-  fs::path partial = file;
-  partial += ".partial";
+  RefuseInput(file, inputs, "The output file");
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) {
+    throw ConfigError("'" + file.string() + "' is a folder; simulate writes a CSV file.");
+  }
+  CheckReplace("The output file", file, force, HasHeader(file, header),
+               "a CSV file of this plant's channels (what fdi simulate writes)");
+  RemoveLeftovers(file.has_parent_path() ? file.parent_path() : fs::path("."));
+  const fs::path partial = Sibling(file, "partial");
+  const Temporary registered(partial);
+  const std::int64_t expected = plant.expected_samples();
+  constexpr std::int64_t kMeasured = 1000;  // rows written before the size is extrapolated
   std::int64_t k = 0;
   try {
     CsvWriter csv(partial, header);
@@ -88,6 +109,14 @@ std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::
     for (; plant.Step(out); ++k) {
       row[0] = plant.start_time() + static_cast<double>(k) * ts;
       csv.Write(row);
+      if (k + 1 == kMeasured && expected > kMeasured) {
+        const double per_row = static_cast<double>(csv.bytes()) / static_cast<double>(kMeasured);
+        // The rows to come, with a tenth more: later values may print longer.
+        const double rest = 1.1 * per_row * static_cast<double>(expected - kMeasured);
+        CheckFreeSpace(partial, static_cast<std::uintmax_t>(rest),
+                       "the other " + std::to_string(expected - kMeasured) + " samples of " +
+                           std::to_string(header.size()) + " columns");
+      }
     }
     csv.Close();
   } catch (...) {
@@ -95,7 +124,10 @@ std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::
     throw;
   }
   fs::rename(partial, file, ec);
-  if (ec) throw RunError("Cannot rename '" + partial.string() + "' to '" + file.string() + "'.");
+  if (ec) {
+    fs::remove(partial, ec);
+    throw RunError("Cannot rename '" + partial.string() + "' to '" + file.string() + "'.");
+  }
   return k;
 }
 

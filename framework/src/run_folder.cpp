@@ -10,6 +10,8 @@ namespace fdi {
 namespace fs = std::filesystem;
 
 namespace {
+constexpr const char* kNotOurs = "a folder fdi wrote (it has no .fdi-folder file)";
+
 // `runs/x/` names the folder `runs/x`.
 fs::path FolderName(fs::path target) {
   target = target.lexically_normal();
@@ -21,20 +23,21 @@ fs::path FolderName(fs::path target) {
 RunFolder::RunFolder(fs::path target, bool force)
     : target_(FolderName(std::move(target))), staging_(Sibling(target_, "partial")), force_(force) {
   std::error_code ec;
-  if (fs::exists(target_, ec) && !force_) {
-    throw ConfigError("The run folder '" + target_.string() +
-                      "' exists already; pass --force to replace it, or -o to pick another.");
-  }
   if (fs::exists(target_, ec) && !fs::is_directory(target_, ec)) {
     throw ConfigError("'" + target_.string() + "' exists and is not a folder; it is not replaced.");
   }
+  CheckReplace("The run folder", target_, force_, IsFdiFolder(target_), kNotOurs);
   const fs::path parent = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
+  RemoveLeftovers(parent);
+  registered_ = std::make_unique<Temporary>(staging_);
   fs::remove_all(staging_, ec);
   if (!fs::create_directory(staging_, ec)) {
     throw RunError("Cannot create the run folder '" + staging_.string() + "': " + ec.message() +
                    ".");
   }
+  WriteFileAtomically(staging_ / kFolderMarker, "This folder was written by fdi " FDI_VERSION
+                                                "; fdi run --force may replace it.\n");
 }
 
 RunFolder::~RunFolder() {
@@ -52,6 +55,7 @@ void RunFolder::Commit() {
   FDI_DEMAND(!committed_, "a run folder is committed once");
   std::error_code ec;
   fs::path old;
+  std::unique_ptr<Temporary> moved_aside;
   if (fs::exists(target_, ec)) {
     if (!force_) {
       committed_ = true;  // keep the staging folder: it holds the results
@@ -59,7 +63,14 @@ void RunFolder::Commit() {
                      "' appeared while the run went on; the results stay in '" + staging_.string() +
                      "'.");
     }
+    if (!IsFdiFolder(target_)) {
+      committed_ = true;  // keep the staging folder: it holds the results
+      throw RunError("The folder '" + target_.string() +
+                     "' appeared while the run went on and is not " + kNotOurs +
+                     "; the results stay in '" + staging_.string() + "'.");
+    }
     old = Sibling(target_, "old");
+    moved_aside = std::make_unique<Temporary>(old);
     fs::remove_all(old, ec);
     fs::rename(target_, old, ec);
     if (ec) {
@@ -74,6 +85,7 @@ void RunFolder::Commit() {
                    "': " + ec.message() + ".");
   }
   committed_ = true;
+  registered_.reset();
   if (!old.empty()) fs::remove_all(old, ec);
 }
 

@@ -181,7 +181,8 @@ TEST(Io, RunFolderWritesToStagingAndTargetAppearsAtCommit) {
 
   folder.Commit();
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
-  EXPECT_THAT(Tree(target), ElementsAre("config.ini", "result.csv"));
+  EXPECT_THAT(Tree(target), ElementsAre(kFolderMarker, "config.ini", "result.csv"));
+  EXPECT_TRUE(IsFdiFolder(target));
   EXPECT_EQ(ReadText(target / "result.csv"), "t,x\n");
   EXPECT_FALSE(fs::exists(file.parent_path()));
 }
@@ -226,6 +227,7 @@ TEST(Io, RunFolderForceReplacesExistingFolderOnlyAtCommit) {
   TempDir dir;
   const fs::path target = dir / "run";
   fs::create_directories(target / "sub");
+  WriteText(target / kFolderMarker, "");
   WriteText(target / "old.txt", "old");
   WriteText(target / "sub/deep.txt", "deep");
   WriteText(target / "same.txt", "before");
@@ -234,11 +236,12 @@ TEST(Io, RunFolderForceReplacesExistingFolderOnlyAtCommit) {
   WriteFileAtomically(folder.File("new.txt"), "new");
   WriteFileAtomically(folder.File("same.txt"), "after");
   // Until Commit the old run is untouched.
-  EXPECT_THAT(Tree(target), ElementsAre("old.txt", "same.txt", "sub", "sub/deep.txt"));
+  EXPECT_THAT(Tree(target),
+              ElementsAre(kFolderMarker, "old.txt", "same.txt", "sub", "sub/deep.txt"));
   EXPECT_EQ(ReadText(target / "same.txt"), "before");
 
   folder.Commit();
-  EXPECT_THAT(Tree(target), ElementsAre("new.txt", "same.txt"));
+  EXPECT_THAT(Tree(target), ElementsAre(kFolderMarker, "new.txt", "same.txt"));
   EXPECT_EQ(ReadText(target / "same.txt"), "after");
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
 }
@@ -247,13 +250,45 @@ TEST(Io, RunFolderForceWithoutCommitKeepsTheOldFolder) {
   TempDir dir;
   const fs::path target = dir / "run";
   fs::create_directory(target);
+  WriteText(target / kFolderMarker, "");
   WriteText(target / "old.txt", "old");
   {
     RunFolder folder(target, true);
     WriteFileAtomically(folder.File("new.txt"), "new");
   }
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
-  EXPECT_THAT(Tree(target), ElementsAre("old.txt"));
+  EXPECT_THAT(Tree(target), ElementsAre(kFolderMarker, "old.txt"));
+}
+
+TEST(Io, RunFolderForceRefusesAFolderFdiDidNotWrite) {
+  TempDir dir;
+  const fs::path target = dir / "mine";
+  fs::create_directory(target);
+  WriteText(target / "chain.ini", "[plant]\n");
+  WriteText(target / "data.csv", "t\n0\n");
+  try {
+    RunFolder folder(target, true);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + target.string() + "'"));
+    EXPECT_THAT(e.what(), HasSubstr("--force does not replace it"));
+    EXPECT_THAT(e.what(), HasSubstr(".fdi-folder"));
+  }
+  EXPECT_THAT(Tree(target), ElementsAre("chain.ini", "data.csv"));
+  EXPECT_THAT(Names(dir.path()), ElementsAre("mine"));
+}
+
+TEST(Io, RunFolderCommitKeepsResultsWhenAFolderFdiDidNotWriteAppeared) {
+  TempDir dir;
+  const fs::path target = dir / "run";
+  RunFolder folder(target, true);
+  const fs::path file = folder.File("result.csv");
+  WriteFileAtomically(file, "r");
+  fs::create_directory(target);  // someone else's folder took the name meanwhile
+  WriteText(target / "theirs.txt", "theirs");
+  EXPECT_THROW(folder.Commit(), RunError);
+  EXPECT_THAT(Tree(target), ElementsAre("theirs.txt"));
+  EXPECT_EQ(ReadText(file), "r");
 }
 
 TEST(Io, RunFolderForceOnMissingTargetCreatesIt) {
@@ -262,7 +297,7 @@ TEST(Io, RunFolderForceOnMissingTargetCreatesIt) {
   RunFolder folder(target, true);
   WriteFileAtomically(folder.File("a.txt"), "a");
   folder.Commit();
-  EXPECT_THAT(Tree(target), ElementsAre("a.txt"));
+  EXPECT_THAT(Tree(target), ElementsAre(kFolderMarker, "a.txt"));
   EXPECT_THAT(Names(dir.path()), ElementsAre("run"));
 }
 
@@ -326,9 +361,10 @@ TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
     committed = false;
     why = e.what();
   }
-  const bool clean = committed && fs::is_directory(dir / "run") &&
-                     Tree(dir / "run") == std::vector<std::string>{"a.txt"} &&
-                     Names(dir.path()) == std::vector<std::string>{"run"};
+  const bool clean =
+      committed && fs::is_directory(dir / "run") &&
+      Tree(dir / "run") == std::vector<std::string>{std::string(kFolderMarker), "a.txt"} &&
+      Names(dir.path()) == std::vector<std::string>{"run"};
   ASSERT_TRUE(clean) << why;
   EXPECT_EQ(ReadText(dir / "run/a.txt"), "a");
 }

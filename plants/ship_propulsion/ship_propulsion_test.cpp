@@ -453,9 +453,9 @@ TEST(ShipPropulsion, SameSeedGivesByteIdenticalCsv) {
   const std::string params = "noise = true\nt_ext_sigma = 18000\n";
   const auto first = MakeShip(dir, RandomLeverScenario(), params);
   const auto second = MakeShip(dir, RandomLeverScenario(), params);
-  EXPECT_EQ(SimulateToCsv(*first, dir / "a.csv", false, 7), 3000);
-  EXPECT_EQ(SimulateToCsv(*second, dir / "b.csv", false, 7), 3000);
-  EXPECT_EQ(SimulateToCsv(*first, dir / "c.csv", false, 7), 3000);  // restarted
+  EXPECT_EQ(SimulateToCsv(*first, dir / "a.csv", false, 7, {}), 3000);
+  EXPECT_EQ(SimulateToCsv(*second, dir / "b.csv", false, 7, {}), 3000);
+  EXPECT_EQ(SimulateToCsv(*first, dir / "c.csv", false, 7, {}), 3000);  // restarted
   const std::string a = ReadText(dir / "a.csv");
   EXPECT_GT(a.size(), 100000u);
   EXPECT_EQ(a, ReadText(dir / "b.csv"));

@@ -5,6 +5,7 @@
 // a run that keeps none.
 
 #include <filesystem>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -12,6 +13,7 @@
 
 #include "fdi/bench.hpp"
 #include "fdi/export.hpp"
+#include "fdi/io.hpp"
 
 namespace fdi {
 
@@ -29,8 +31,9 @@ FDI_EXPORT std::filesystem::path DefaultShardFile(const std::string& campaign, i
 /// Where the report of `campaign` is written by default: `runs/<campaign>`.
 FDI_EXPORT std::filesystem::path DefaultBenchFolder(const std::string& campaign);
 
-/// A folder of its own under the system's temporary folder (`fdi-bench-XXXXXX`), removed with
-/// everything in it.
+/// A folder of its own under the system's temporary folder (`fdi-bench-N.fdi-tmp.PID`), removed
+/// with everything in it, also when the process is interrupted (Temporary); what killed
+/// processes left there is removed first (RemoveLeftovers).
 class FDI_EXPORT ScratchFolder {
  public:
   ScratchFolder();
@@ -41,6 +44,7 @@ class FDI_EXPORT ScratchFolder {
 
  private:
   std::filesystem::path path_;
+  std::unique_ptr<Temporary> registered_;
 };
 
 /// What a bench run or merge wrote.

@@ -12,6 +12,7 @@
 #include "fdi/csv.hpp"
 #include "fdi/decision.hpp"
 #include "fdi/export.hpp"
+#include "fdi/io.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/metrics.hpp"
 #include "fdi/stage.hpp"
@@ -63,6 +64,10 @@ class FDI_EXPORT Chain {
   const std::vector<std::string>& channel_names() const;
   /// The resolved parameters of every section, for the resolved config and the summary.
   const std::vector<Params>& resolved() const;
+  /// Every file the chain reads: its config files (the file and its includes), then every path
+  /// its sections set (scenarios, data, tables, model files). With `trained_models` false, the
+  /// files of trainable models are left out: `fdi train` writes them.
+  std::vector<InputFile> input_files(bool trained_models = true) const;
   /// Name and version of each plugin used.
   nlohmann::json plugins() const;
   /// Samples at the start of a run before decisions start (the longest delay tap).

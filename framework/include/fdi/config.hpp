@@ -1,6 +1,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -65,6 +67,9 @@ class FDI_EXPORT Config {
   std::string Value(std::string_view section, std::string_view key) const;
   /// Where `[section]` starts ("chain.ini:3"), or the config's name.
   std::string Origin(std::string_view section) const;
+  /// The files the config was read from: the file itself, then each file it includes (none for
+  /// a config written in code).
+  const std::vector<std::filesystem::path>& files() const { return files_; }
 
  private:
   static Config FromText(std::string_view text, const std::string& name,
@@ -72,10 +77,14 @@ class FDI_EXPORT Config {
   // Applies and removes the [config] section (include, drop).
   void Include(int depth);
   ConfigSection& Section(const std::string& name, const std::string& origin);
+  // Rebuilds index_ after sections_ changed other than through Section.
+  void Reindex();
 
   std::string name_;
   std::filesystem::path base_dir_;
   std::vector<ConfigSection> sections_;
+  std::map<std::string, std::size_t, std::less<>> index_;  // section name -> position
+  std::vector<std::filesystem::path> files_;
 };
 
 /// Checks one section against a schema and fills defaults: an unknown key is an error naming

@@ -60,6 +60,8 @@ class FDI_EXPORT CsvWriter {
   CsvWriter& operator=(const CsvWriter&) = delete;
 
   void Write(std::span<const double> values);
+  /// The bytes written so far, header included.
+  std::uint64_t bytes() const;
   /// Flushes and closes; throws RunError when the disk refused a write.
   void Close();
 

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "fdi/export.hpp"
@@ -123,6 +124,9 @@ class FDI_EXPORT Params {
   /// Every value of a repeatable key, in the order given.
   const std::vector<std::string>& GetAll(std::string_view name) const;
 
+  /// Every file path the section sets (the values of its `path` keys), each with the key that
+  /// sets it.
+  std::vector<std::pair<std::string, std::filesystem::path>> Paths() const;
   /// The resolved key/value pairs (defaults included), by key.
   const std::map<std::string, std::vector<std::string>>& values() const { return values_; }
 

@@ -3,8 +3,6 @@
 
 #include "fdi/bench_output.hpp"
 
-#include <stdlib.h>
-
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -28,6 +26,15 @@ BenchResults ReadShardFile(const std::string& file) {
     throw DataError(file + ": not JSON (" + e.what() + ").");
   }
   return BenchResults::FromJson(json, file);
+}
+
+bool IsShardFile(const fs::path& file) {
+  try {
+    ReadShardFile(file.string());
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 // Prints the table of complete results, writes the report into the run folder and commits it.
@@ -60,11 +67,18 @@ fs::path DefaultBenchFolder(const std::string& campaign) {
 }
 
 ScratchFolder::ScratchFolder() {
-  std::string pattern = (fs::temp_directory_path() / "fdi-bench-XXXXXX").string();
-  if (mkdtemp(pattern.data()) == nullptr) {
-    throw RunError("Cannot create a folder under " + fs::temp_directory_path().string() + ".");
+  std::error_code ec;
+  const fs::path temp = fs::temp_directory_path(ec);
+  RemoveLeftovers(temp);
+  for (int n = 0; n < 1000 && path_.empty(); ++n) {
+    const fs::path candidate = Sibling(temp / ("fdi-bench-" + std::to_string(n)), "tmp");
+    registered_ = std::make_unique<Temporary>(candidate);
+    if (fs::create_directory(candidate, ec)) path_ = candidate;
   }
-  path_ = pattern;
+  if (path_.empty()) {
+    throw RunError("Cannot create a folder under " + temp.string() + ": " + ec.message() + ".");
+  }
+  WriteFileAtomically(path_ / kFolderMarker, "Scratch folder of fdi bench.\n");
 }
 
 ScratchFolder::~ScratchFolder() {
@@ -94,11 +108,8 @@ BenchWritten RunBenchToFolder(const Campaign& campaign, const PluginLoader& load
 
 BenchResults RunShardToFile(const Campaign& campaign, const PluginLoader& loader,
                             BenchOptions options, const fs::path& file, bool force) {
-  std::error_code ec;
-  if (fs::exists(file, ec) && !force) {
-    throw ConfigError("'" + file.string() +
-                      "' exists already; pass --force to replace it, or -o to pick another.");
-  }
+  CheckReplace("The shard file", file, force, IsShardFile(file), "a shard file of fdi bench");
+  RemoveLeftovers(file.has_parent_path() ? file.parent_path() : fs::path("."));
   const ScratchFolder models;  // a shard's models are not kept
   options.models_folder = models.path();
   std::ostringstream training;  // a shard's training log is dropped with its models

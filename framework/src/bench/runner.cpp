@@ -258,6 +258,8 @@ class JobPool {
       std::rethrow_exception(error_);
     } catch (const ConfigError& e) {
       throw ConfigError(error_where_ + ": " + e.what());
+    } catch (const DataError& e) {
+      throw DataError(error_where_ + ": " + e.what());
     } catch (const std::exception& e) {
       throw RunError(error_where_ + ": " + e.what());
     }

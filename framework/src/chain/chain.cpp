@@ -57,7 +57,8 @@ struct Chain::Impl {
   std::optional<Decision> decision;
   std::vector<TestSpec> test_specs;
   std::map<std::string, std::string> model_files;  // section -> file
-  std::vector<char> evaluated;                     // per slot: produced limits at this sample
+  std::vector<std::filesystem::path> config_files;
+  std::vector<char> evaluated;  // per slot: produced limits at this sample
   bool ready = false;
   double sample_period = 1.0;
 };
@@ -68,6 +69,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
     throw ConfigError(config.name() + ": the chain needs a [plant] section.");
   }
   auto impl = std::make_unique<Impl>();
+  impl->config_files = config.files();
   chain::OpenedStage plant = chain::OpenStage(config, loader, "plant", Role::kPlant);
   impl->resolved.push_back(plant.params);
   impl->plant_plugin = std::move(plant.plugin);
@@ -82,7 +84,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
       chain::OrderStages(stages, chain::ListChannels(*impl->plant, stages), config.name());
   for (const std::size_t s : order) impl->slots.push_back(std::move(unordered[s]));
   chain::CheckNetworkLinks(impl->slots);
-  impl->main = chain::Wire(*impl->plant, chain::StagesOf(impl->slots), true);
+  impl->main = chain::Wire(*impl->plant, chain::StagesOf(impl->slots), true, &config);
 
   impl->run_params = Resolve(config, "run", chain::RunSchema(), "", {});
   impl->resolved.push_back(impl->run_params);
@@ -136,6 +138,29 @@ std::uint64_t Chain::default_seed() const {
   return static_cast<std::uint64_t>(impl_->run_params.GetInt("seed"));
 }
 
+std::vector<InputFile> Chain::input_files(bool trained_models) const {
+  std::vector<InputFile> files;
+  for (std::size_t i = 0; i < impl_->config_files.size(); ++i) {
+    files.push_back(
+        {impl_->config_files[i], i == 0 ? "the chain's config" : "a config it includes"});
+  }
+  std::vector<std::string> trainable;
+  for (const auto& slot : impl_->slots) {
+    if (slot.stage->role() == Role::kModel && static_cast<const Model&>(*slot.stage).trainable()) {
+      trainable.push_back(slot.stage->section());
+    }
+  }
+  for (const auto& params : impl_->resolved) {
+    const bool trains =
+        std::find(trainable.begin(), trainable.end(), params.section()) != trainable.end();
+    for (const auto& [key, path] : params.Paths()) {
+      if (trains && key == "file" && !trained_models) continue;
+      files.push_back({path, "[" + params.section() + "] " + key});
+    }
+  }
+  return files;
+}
+
 nlohmann::json Chain::plugins() const {
   nlohmann::json list = nlohmann::json::array();
   const auto add = [&](const std::string& section, const Plugin& p) {
@@ -151,6 +176,7 @@ nlohmann::json Chain::plugins() const {
 }
 
 std::vector<TrainReport> Chain::Train(std::ostream& log) {
+  chain::CheckModelFiles(impl_->slots, impl_->model_files, input_files(false));
   auto reports = chain::TrainModels(impl_->slots, *impl_->training, impl_->model_files, log);
   impl_->ready = false;
   return reports;
@@ -229,9 +255,13 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
     throw;
   } catch (const std::exception& e) {
     const std::string who = running != nullptr ? running->who() : std::string("the chain");
-    throw RunError(who + " failed at sample " + std::to_string(k) + " (t = " +
-                   parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
-                   " s): " + e.what());
+    const std::string message =
+        who + " failed at sample " + std::to_string(k) +
+        " (t = " + parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
+        " s): " + e.what();
+    // A bad data file stays a bad input; anything else is a failure while running.
+    if (dynamic_cast<const DataError*>(&e) != nullptr) throw DataError(message);
+    throw RunError(message);
   }
   RunResult result;
   result.compute_seconds =

@@ -41,6 +41,18 @@ const ParamSchema& Schema(F declare) {
 
 }  // namespace
 
+std::string ChannelOrigin(const Config& config, std::string_view section,
+                          std::string_view channel) {
+  if (const ConfigSection* s = config.Find(section)) {
+    for (const auto& entry : s->entries) {
+      for (const auto& word : parse::Words(entry.value)) {
+        if (std::string_view(word).substr(0, word.find('[')) == channel) return entry.origin;
+      }
+    }
+  }
+  return config.Origin(section);
+}
+
 void CheckSections(const Config& config) {
   for (const auto& section : config.sections()) {
     if (Known(section)) continue;

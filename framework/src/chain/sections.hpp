@@ -36,6 +36,11 @@ inline constexpr SectionKind kSectionKinds[] = {
 /// nearest known prefix as a suggestion.
 void CheckSections(const Config& config);
 
+/// Where `[section]` of `config` names `channel` in a value ("chain.ini:12"): the first key whose
+/// value holds it as a word (with or without a delay, `U_m[-25]`), or else where the section
+/// starts (a default named it).
+std::string ChannelOrigin(const Config& config, std::string_view section, std::string_view channel);
+
 /// The framework's own sections.
 const ParamSchema& RunSchema();
 const ParamSchema& TrainSchema();

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "fdi/error.hpp"
+#include "fdi/io.hpp"
 #include "sections.hpp"
 #include "wiring.hpp"
 
@@ -151,7 +152,7 @@ TrainingData::TrainingData(const Config& config, const PluginLoader& loader,
     }
     // Check now that the data plant provides what the stages read.
     const auto& plant = static_cast<const Plant&>(*opened.stage);
-    Wire(plant, stages, false);
+    Wire(plant, stages, false, &config);
     if (std::abs(plant.plant_sample_period() - sample_period) > 1e-9 * sample_period) {
       throw ConfigError(config.Origin(section) + ": [" + section + "] samples every " +
                         parse::Format(plant.plant_sample_period()) + " s, [plant] every " +
@@ -235,6 +236,35 @@ TrainingSet TrainingData::Assemble(const Model& model) const {
   return set;
 }
 
+void CheckModelFiles(const std::vector<Slot>& slots,
+                     const std::map<std::string, std::string>& model_files,
+                     std::span<const InputFile> inputs) {
+  std::vector<std::pair<std::string, fs::path>> written;  // section, file
+  for (const auto& slot : slots) {
+    if (slot.stage->role() != Role::kModel) continue;
+    if (!static_cast<const Model&>(*slot.stage).trainable()) continue;
+    const auto it = model_files.find(slot.stage->section());
+    if (it == model_files.end()) continue;  // TrainModels says so
+    const fs::path file = it->second;
+    const std::string what = "The model file of " + slot.stage->who();
+    for (const auto& [section, other] : written) {
+      if (SameFile(file, other)) {
+        throw ConfigError(what + " '" + file.string() + "' is also the file of [" + section +
+                          "]: each model needs a file of its own.");
+      }
+    }
+    RefuseInput(file, inputs, what);
+    std::error_code ec;
+    if (fs::exists(fs::symlink_status(file, ec)) && !JsonFormat(file).starts_with("fdi.")) {
+      throw ConfigError(what + " '" + file.string() +
+                        "' exists and is not an fdi model file (a JSON object with \"format\": "
+                        "\"fdi.NAME\"), so fdi train does not replace it. Remove it yourself, or "
+                        "set another 'file'.");
+    }
+    written.emplace_back(slot.stage->section(), file);
+  }
+}
+
 std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingData& data,
                                      const std::map<std::string, std::string>& model_files,
                                      std::ostream& log) {
@@ -259,6 +289,7 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
     report.summary = model.Train(set);
     std::error_code ec;
     fs::create_directories(report.file.parent_path(), ec);
+    RemoveLeftovers(report.file.parent_path());
     model.Save(report.file);
     log << "  stopped: " << report.summary.stop_reason << " after " << report.summary.epochs
         << " epochs, " << report.summary.seconds << " s\n"

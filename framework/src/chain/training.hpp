@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <ostream>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,6 +57,13 @@ class TrainingData {
   std::vector<Params> data_params_;
   std::vector<std::size_t> training_, calibration_;
 };
+
+/// Checks, before anything trains, that each trainable model may write its file: the file is
+/// no input of the chain, no other model's file, and either new or an fdi model file (a JSON
+/// object whose "format" is "fdi.NAME"). Throws ConfigError naming the section and file.
+void CheckModelFiles(const std::vector<Slot>& slots,
+                     const std::map<std::string, std::string>& model_files,
+                     std::span<const InputFile> inputs);
 
 /// Trains every trainable model on `data`, saves each to its file and logs figures to `log`.
 std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingData& data,

@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <bit>
+#include <functional>
+#include <queue>
 #include <set>
+#include <utility>
 
 #include "fdi/error.hpp"
+#include "sections.hpp"
 
 namespace fdi::chain {
 
@@ -63,7 +67,8 @@ ChannelTable ListChannels(const Plant& plant, const std::vector<const Stage*>& s
   return table;
 }
 
-Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool main_plant) {
+Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool main_plant,
+            const Config* config) {
   Wiring w;
   w.channels = ListChannels(plant, stages);
   w.plant_count = static_cast<int>(plant.outputs().size());
@@ -80,7 +85,9 @@ Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool ma
     for (const auto& ref : stage.inputs()) {
       const int ch = w.channels.Find(ref.name);
       if (ch < 0) {
-        throw ConfigError(stage.who() + " reads channel '" + ref.name + "', which " +
+        const std::string where =
+            config != nullptr ? ChannelOrigin(*config, stage.section(), ref.name) + ": " : "";
+        throw ConfigError(where + stage.who() + " reads channel '" + ref.name + "', which " +
                           (main_plant ? "nothing in the chain" : plant.who() + " and the chain") +
                           " writes. The channels are: " + Join(w.channels.names()) + ".");
       }
@@ -128,27 +135,37 @@ std::vector<std::size_t> OrderStages(const std::vector<const Stage*>& stages,
       }
     }
   }
-  const auto rank = [&](std::size_t s) { return static_cast<int>(stages[s]->role()); };
+  // Kahn's algorithm: of the stages whose inputs are all placed, the lowest role goes first, and
+  // of those the first in the config.
+  std::vector<std::vector<std::size_t>> needed_by(n);
+  std::vector<std::size_t> missing(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    missing[s] = needs[s].size();
+    for (const std::size_t d : needs[s]) needed_by[d].push_back(s);
+  }
+  using Key = std::pair<int, std::size_t>;  // role, position
+  std::priority_queue<Key, std::vector<Key>, std::greater<>> free;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (missing[s] == 0) free.emplace(static_cast<int>(stages[s]->role()), s);
+  }
   std::vector<std::size_t> order;
   std::vector<bool> placed(n, false);
-  for (std::size_t round = 0; round < n; ++round) {
-    std::size_t pick = n;
-    for (std::size_t s = 0; s < n; ++s) {
-      if (placed[s]) continue;
-      const bool free =
-          std::all_of(needs[s].begin(), needs[s].end(), [&](std::size_t d) { return placed[d]; });
-      if (free && (pick == n || rank(s) < rank(pick))) pick = s;
-    }
-    if (pick == n) {
-      std::vector<std::string> stuck;
-      for (std::size_t s = 0; s < n; ++s) {
-        if (!placed[s]) stuck.push_back("[" + stages[s]->section() + "]");
-      }
-      throw ConfigError(config_name + ": the stages " + Join(stuck) +
-                        " read each other's channels in a cycle.");
-    }
+  while (!free.empty()) {
+    const std::size_t pick = free.top().second;
+    free.pop();
     placed[pick] = true;
     order.push_back(pick);
+    for (const std::size_t s : needed_by[pick]) {
+      if (--missing[s] == 0) free.emplace(static_cast<int>(stages[s]->role()), s);
+    }
+  }
+  if (order.size() < n) {
+    std::vector<std::string> stuck;
+    for (std::size_t s = 0; s < n; ++s) {
+      if (!placed[s]) stuck.push_back("[" + stages[s]->section() + "]");
+    }
+    throw ConfigError(config_name + ": the stages " + Join(stuck) +
+                      " read each other's channels in a cycle.");
   }
   return order;
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fdi/channel.hpp"
+#include "fdi/config.hpp"
 #include "fdi/stage.hpp"
 
 namespace fdi::chain {
@@ -91,8 +92,10 @@ struct Wiring {
 ChannelTable ListChannels(const Plant& plant, const std::vector<const Stage*>& stages);
 
 /// Wires `stages` (in run order) to `plant`: every input must be written by the plant or an
-/// earlier stage. `main_plant` says whether this is the chain's [plant] (for messages).
-Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool main_plant);
+/// earlier stage. `main_plant` says whether this is the chain's [plant] (for messages); with
+/// `config`, a missing channel's message starts with the file and line that name it.
+Wiring Wire(const Plant& plant, const std::vector<const Stage*>& stages, bool main_plant,
+            const Config* config = nullptr);
 
 /// The run order of `stages`: each runs after the writers of the channels it reads (Kahn's
 /// algorithm; among stages that may run, the earlier role and then the given order go first).
