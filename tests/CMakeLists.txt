@@ -111,6 +111,13 @@ add_test(NAME ReplayMemoryIsFlat
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_flat_test.sh $<TARGET_FILE:fdi_cli>
                  $<TARGET_FILE:fdi_peak_rss> ${CMAKE_CURRENT_BINARY_DIR}/memory 2000000)
 
+# What a user's machine must never see: one test per class of defect (tests/reliability_test.sh).
+foreach(class user_data interrupted plugins unbounded consistency errors)
+  add_test(NAME Reliability.${class}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability_test.sh ${class} $<TARGET_FILE:fdi_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/reliability/${class} ${FDI_BUILD_PLUGIN_DIR})
+endforeach()
+
 # The installed package: install this build to a temporary prefix, build the out-of-tree plugin
 # against it with find_package(fdi), load it with the installed fdi. Not under the sanitizers
 # (an uninstrumented plugin in an instrumented host tells nothing).

@@ -4,6 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <random>
@@ -367,6 +370,184 @@ TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
       Names(dir.path()) == std::vector<std::string>{"run"};
   ASSERT_TRUE(clean) << why;
   EXPECT_EQ(ReadText(dir / "run/a.txt"), "a");
+}
+
+}  // namespace
+}  // namespace fdi
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using ::fdi::test::ReadText;
+using ::fdi::test::TempDir;
+using ::fdi::test::WriteText;
+using ::testing::HasSubstr;
+
+// The id of a process that ran and is gone (a child that exited and was reaped).
+pid_t GonePid() {
+  const pid_t child = ::fork();
+  if (child == 0) _exit(0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return child;
+}
+
+std::string Name(const std::string& base, const std::string& tag, pid_t pid) {
+  return base + ".fdi-" + tag + "." + std::to_string(pid);
+}
+
+// ---- Leftovers, temporaries ------------------------------------------------------------------
+
+TEST(Io, SiblingNamesCarryTheTagAndThisProcess) {
+  EXPECT_EQ(Sibling("runs/a", "partial"), fs::path(Name("runs/a", "partial", ::getpid())));
+}
+
+TEST(Io, RemoveLeftoversTakesOnlyWhatGoneFdiProcessesLeft) {
+  TempDir dir;
+  const pid_t gone = GonePid();
+  const pid_t alive = ::getppid();
+  WriteText(dir / Name("model.json", "tmp", gone), "half a model");
+  WriteText(dir / Name("plant.csv", "partial", gone), "t\n0\n");
+  fs::create_directories(dir / Name("run", "partial", gone) / "sub");
+  WriteText(dir / Name("run", "partial", gone) / kFolderMarker, "");
+  WriteText(dir / Name("run", "partial", gone) / "sub/traces.csv", "t\n");
+  fs::create_directory(dir / Name("empty", "old", gone));
+  // Kept: a live process's, a folder fdi did not mark, names fdi does not make, this process's.
+  WriteText(dir / Name("other.json", "tmp", alive), "in progress");
+  fs::create_directory(dir / Name("theirs", "partial", gone));
+  WriteText(dir / Name("theirs", "partial", gone) / "data.csv", "mine");
+  WriteText(dir / ("notes.tmp." + std::to_string(gone)), "notes");
+  WriteText(dir / (Name("x", "tmp", gone) + "x"), "not a pid");
+  WriteText(dir / Name("own", "tmp", ::getpid()), "mine");
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(RemoveLeftovers(dir.path()), 4);
+  const std::string said = testing::internal::GetCapturedStderr();
+  EXPECT_THAT(said, HasSubstr("removed '" + (dir / Name("plant.csv", "partial", gone)).string() +
+                              "', left by an fdi process that was stopped (pid " +
+                              std::to_string(gone) + ")"));
+  std::vector<std::string> expected{Name("other.json", "tmp", alive),
+                                    Name("own", "tmp", ::getpid()), Name("theirs", "partial", gone),
+                                    "notes.tmp." + std::to_string(gone),
+                                    Name("x", "tmp", gone) + "x"};
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(Names(dir.path()), expected);
+  EXPECT_EQ(RemoveLeftovers(dir.path()), 0);
+}
+
+TEST(Io, RemoveTemporariesRemovesWhatIsBeingWrittenAndNothingElse) {
+  TempDir dir;
+  WriteText(dir / "keep.txt", "keep");
+  // In a child: an interruption ends the process, and later Temporaries would wait for good.
+  EXPECT_EXIT(
+      {
+        const Temporary folder(dir / "run.partial");
+        fs::create_directories(dir / "run.partial/models");
+        WriteText(dir / "run.partial/models/m.json", "{}");
+        const Temporary file(dir / "out.csv.partial");
+        WriteText(dir / "out.csv.partial", "t\n");
+        { const Temporary gone(dir / "done.csv"); }  // released: not removed
+        WriteText(dir / "done.csv", "t\n");
+        const int removed = RemoveTemporaries();
+        _exit(removed == 2 ? 0 : 10 + removed);
+      },
+      testing::ExitedWithCode(0), "");
+  EXPECT_EQ(Names(dir.path()), (std::vector<std::string>{"done.csv", "keep.txt"}));
+}
+
+TEST(Io, ARunFolderBeingWrittenIsATemporary) {
+  TempDir dir;
+  EXPECT_EXIT(
+      {
+        RunFolder run(dir / "run", false);
+        WriteFileAtomically(run.File("traces.csv"), "t\n");
+        _exit(RemoveTemporaries() == 1 ? 0 : 1);
+      },
+      testing::ExitedWithCode(0), "");
+  EXPECT_TRUE(Names(dir.path()).empty());
+}
+
+// ---- What fdi may write over -------------------------------------------------------------------
+
+TEST(Io, SameFileSeesThroughSpellingsAndLinks) {
+  TempDir dir;
+  WriteText(dir / "a.csv", "t\n");
+  fs::create_directory(dir / "sub");
+  fs::create_hard_link(dir / "a.csv", dir / "hard.csv");
+  fs::create_symlink(dir / "a.csv", dir / "soft.csv");
+  EXPECT_TRUE(SameFile(dir / "a.csv", dir / "sub/../a.csv"));
+  EXPECT_TRUE(SameFile(dir / "a.csv", dir / "hard.csv"));
+  EXPECT_TRUE(SameFile(dir / "soft.csv", dir / "a.csv"));
+  EXPECT_TRUE(SameFile(dir / "new.json", dir / "sub/../new.json"));  // neither exists
+  EXPECT_FALSE(SameFile(dir / "a.csv", dir / "new.json"));
+  WriteText(dir / "b.csv", "t\n");
+  EXPECT_FALSE(SameFile(dir / "a.csv", dir / "b.csv"));
+}
+
+TEST(Io, RefuseInputNamesTheInputAndWhatNamesIt) {
+  TempDir dir;
+  WriteText(dir / "data.csv", "t\n");
+  const std::vector<InputFile> inputs{{dir / "chain.ini", "the chain's config"},
+                                      {dir / "data.csv", "[plant] file"}};
+  try {
+    RefuseInput(dir / "sub/../data.csv", inputs, "The model file of [model.y]");
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("The model file of [model.y] '"));
+    EXPECT_THAT(e.what(), HasSubstr("' is [plant] file, which the chain reads"));
+  }
+  EXPECT_THAT(test::ConfigErrorOf([&] { RefuseInput(dir.path(), inputs, "The run folder"); }),
+              HasSubstr("holds the chain's config ('" + (dir / "chain.ini").string() + "')"));
+  RefuseInput(dir / "model.json", inputs, "The model file");  // not an input
+  fs::create_directory(dir / "runs");
+  RefuseInput(dir / "runs", inputs, "The run folder");  // holds none
+}
+
+TEST(Io, CheckReplaceNeedsForceAndWhatFdiWrote) {
+  TempDir dir;
+  CheckReplace("The file", dir / "absent.csv", false, false, "x");
+  WriteText(dir / "a.csv", "t\n");
+  EXPECT_EQ(test::ConfigErrorOf([&] { CheckReplace("The file", dir / "a.csv", false, true, "x"); }),
+            "The file '" + (dir / "a.csv").string() +
+                "' exists already; pass --force to replace it, or -o to pick another.");
+  EXPECT_EQ(test::ConfigErrorOf(
+                [&] { CheckReplace("The file", dir / "a.csv", true, false, "a CSV fdi wrote"); }),
+            "The file '" + (dir / "a.csv").string() +
+                "' exists and is not a CSV fdi wrote, so --force does not replace it: fdi "
+                "replaces only what it wrote. Remove it yourself, or pick another with -o.");
+  CheckReplace("The file", dir / "a.csv", true, true, "x");
+  fs::create_symlink(dir / "nowhere", dir / "dangling");
+  EXPECT_THAT(
+      test::ConfigErrorOf([&] { CheckReplace("The file", dir / "dangling", false, true, "x"); }),
+      HasSubstr("exists already"));
+}
+
+TEST(Io, JsonFormatReadsTheFormatOfAJsonObjectOnly) {
+  TempDir dir;
+  WriteText(dir / "m.json", " \n{\"weights\": [1, 2], \"format\": \"fdi.mlp\"}\n");
+  WriteText(dir / "array.json", "[{\"format\": \"fdi.mlp\"}]");
+  WriteText(dir / "number.json", "{\"format\": 3}");
+  WriteText(dir / "broken.json", "{\"format\": \"fdi.mlp\"");
+  WriteText(dir / "data.csv", "t,u\n0,1\n");
+  EXPECT_EQ(JsonFormat(dir / "m.json"), "fdi.mlp");
+  for (const char* name : {"array.json", "number.json", "broken.json", "data.csv", "absent"}) {
+    EXPECT_EQ(JsonFormat(dir / name), "") << name;
+  }
+  EXPECT_EQ(JsonFormat(dir.path()), "");
+}
+
+TEST(Io, CheckFreeSpaceRefusesMoreThanTheDiskHolds) {
+  TempDir dir;
+  CheckFreeSpace(dir / "plant.csv", 1, "1 sample");
+  const std::uintmax_t available = fs::space(dir.path()).available;
+  try {
+    CheckFreeSpace(dir / "plant.csv", available + (std::uintmax_t{1} << 40), "1e12 samples");
+    FAIL() << "expected a RunError";
+  } catch (const RunError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("Not enough free space for '" + (dir / "plant.csv").string() +
+                                    "': 1e12 samples need about "));
+    EXPECT_THAT(e.what(), HasSubstr(" MB free."));
+  }
 }
 
 }  // namespace

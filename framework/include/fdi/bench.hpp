@@ -15,6 +15,7 @@
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
 #include "fdi/export.hpp"
+#include "fdi/io.hpp"
 #include "fdi/metrics.hpp"
 
 namespace fdi {
@@ -58,9 +59,10 @@ struct FDI_EXPORT Campaign {
   std::int64_t jobs() const {
     return static_cast<std::int64_t>(chains.size()) * static_cast<std::int64_t>(runs.size());
   }
-  /// A digest of everything that decides the results (chains' configs, runs, training), which
-  /// shards must share to be merged.
-  std::string Digest() const;
+  /// A digest of everything that decides the results, which shards must share to be merged: the
+  /// chains' configs, the runs, the training, and the content of every file the chains read
+  /// (`inputs`: configs and their includes, data, tables, model files) and of every scenario.
+  std::string Digest(const std::vector<InputFile>& inputs) const;
 };
 
 /// Whether `file` is a campaign file (it has a [campaign] or a [chain.NAME] section) rather than

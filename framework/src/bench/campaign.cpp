@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <string_view>
 #include <utility>
 
@@ -58,16 +60,33 @@ const ParamSchema& Schema() {
   return schema;
 }
 
-// FNV-1a, 64 bits, as 16 hex digits.
-std::string Fnv1a(std::string_view text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
+// FNV-1a, 64 bits.
+constexpr std::uint64_t kFnvBasis = 0xcbf29ce484222325ULL;
+std::uint64_t Fnv1a(std::string_view text, std::uint64_t h = kFnvBasis) {
   for (const char c : text) {
     h ^= static_cast<unsigned char>(c);
     h *= 0x100000001b3ULL;
   }
+  return h;
+}
+
+std::string Hex(std::uint64_t h) {
   char out[17];
   std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
   return out;
+}
+
+// The digest of a file's content, read in blocks; "missing" when it cannot be read.
+std::string FileDigest(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return "missing";
+  std::uint64_t h = kFnvBasis;
+  std::vector<char> block(std::size_t{1} << 20);
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    h = Fnv1a(std::string_view(block.data(), static_cast<std::size_t>(in.gcount())), h);
+  }
+  return Hex(h);
 }
 
 void CheckSections(const Config& config) {
@@ -245,15 +264,25 @@ Campaign Campaign::FromConfigs(const std::vector<std::string>& files,
   return campaign;
 }
 
-std::string Campaign::Digest() const {
+std::string Campaign::Digest(const std::vector<InputFile>& inputs) const {
   std::string text = "train " + std::to_string(train) + "\n";
   for (const auto& c : chains) {
     text += "chain " + c.name + "\n" + bench_text::ConfigText(c.config, nullptr);
   }
+  std::map<fs::path, std::string> scenario_digests;
   for (const auto& r : runs) {
     text += "run " + r.scenario.string() + " " + std::to_string(r.seed) + "\n";
+    if (!r.scenario.empty() && !scenario_digests.count(r.scenario)) {
+      scenario_digests[r.scenario] = FileDigest(r.scenario);
+    }
   }
-  return Fnv1a(text);
+  for (const auto& [file, digest] : scenario_digests) {
+    text += "scenario " + file.string() + " " + digest + "\n";
+  }
+  // By what names the file, not where it is: shards may run in other folders.
+  for (const auto& input : inputs)
+    text += "input " + input.origin + " " + FileDigest(input.path) + "\n";
+  return Hex(Fnv1a(text));
 }
 
 }  // namespace fdi

@@ -102,7 +102,9 @@ BenchResults MergeShards(std::vector<BenchResults> shards,
     BenchResults& s = shards[i];
     if (s.digest != merged.digest) {
       throw DataError(origins[i] + ": its campaign (digest " + s.digest + ") is not the one of " +
-                      origins.front() + " (digest " + merged.digest + ").");
+                      origins.front() + " (digest " + merged.digest +
+                      "): another campaign, or its configs, scenarios, data or model files "
+                      "differ between the shards.");
     }
     if (s.shard_count != shards.front().shard_count) {
       throw DataError(origins[i] + ": shard " + std::to_string(s.shard_index + 1) + "/" +

@@ -133,7 +133,8 @@ std::string LabelModels(std::string config, const BenchOptions& options) {
 
 // What a chain is, from one build of `config`.
 BenchChainInfo DescribeChain(const BenchChain& bc, const Config& config, const PluginLoader& loader,
-                             const BenchOptions& options) {
+                             const BenchOptions& options, bool trained,
+                             std::vector<InputFile>& inputs) {
   std::unique_ptr<Chain> chain;
   try {
     chain = Chain::Build(config, loader);
@@ -147,6 +148,11 @@ BenchChainInfo DescribeChain(const BenchChain& bc, const Config& config, const P
                       {},
                       chain->plugins(),
                       LabelModels(ToIni(chain->resolved()), options)};
+  // Models the bench trains are outputs, not inputs.
+  for (auto& input : chain->input_files(!trained)) {
+    input.origin = "chain " + bc.name + " " + input.origin;
+    inputs.push_back(std::move(input));
+  }
   for (const auto& t : chain->tests()) {
     for (const auto& f : t.faults) {
       if (std::find(info.faults.begin(), info.faults.end(), f) == info.faults.end()) {
@@ -289,7 +295,6 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
   const auto start = Clock::now();
   BenchResults out;
   out.campaign = campaign.name;
-  out.digest = campaign.Digest();
   out.shard_index = options.shard_index;
   out.shard_count = options.shard_count;
   out.runs = campaign.runs;
@@ -301,10 +306,13 @@ BenchResults RunCampaign(const Campaign& campaign, const PluginLoader& loader,
                                      ? TrainModels(campaign, loader, options, configs, log)
                                      : nlohmann::json::array();
   // What each chain is, from one build on the first scenario.
+  std::vector<InputFile> inputs;
   for (std::size_t c = 0; c < configs.size(); ++c) {
-    out.chains.push_back(DescribeChain(
-        campaign.chains[c], WithScenario(configs[c], scenarios.files[0]), loader, options));
+    out.chains.push_back(DescribeChain(campaign.chains[c],
+                                       WithScenario(configs[c], scenarios.files[0]), loader,
+                                       options, campaign.train, inputs));
   }
+  out.digest = campaign.Digest(inputs);
   out.target = campaign.target.empty() ? FirstFault(out.chains) : campaign.target;
 
   for (std::int64_t j = options.shard_index; j < campaign.jobs(); j += options.shard_count) {
