@@ -25,7 +25,7 @@ set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_diffe
     fdi_plugin_adaptive_cusum fdi_plugin_page_hinkley fdi_plugin_glr fdi_plugin_never_alarm
     fdi_plugin_always_alarm)
 
-add_executable(fdi_loader_test loader_test.cpp)
+add_executable(fdi_loader_test loader_test.cpp damaged_library_test.cpp)
 target_link_libraries(fdi_loader_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
 target_include_directories(fdi_loader_test PRIVATE support)
 target_compile_definitions(fdi_loader_test PRIVATE

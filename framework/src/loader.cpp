@@ -1,15 +1,20 @@
 #include "fdi/loader.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <utility>
 
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
 
+#include "elf_check.hpp"
 #include "fdi/error.hpp"
 
 namespace fdi {
@@ -41,19 +46,69 @@ std::vector<std::string> PluginsIn(const fs::path& dir) {
   return names;
 }
 
-// Refuses a library that someone else could have replaced.
-void CheckOwnership(const fs::path& file) {
-  struct stat info {};
-  if (::stat(file.c_str(), &info) == 0 && (info.st_mode & S_IWOTH) != 0) {
+// The quoted path for messages; a link also names the file it leads to.
+std::string Label(const fs::path& file) {
+  std::string label = "'" + file.string() + "'";
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(file, ec))) {
+    fs::path target = fs::canonical(file, ec);
+    if (ec) target = fs::read_symlink(file, ec);
+    if (!ec) label += " (a link to '" + target.string() + "')";
+  }
+  return label;
+}
+
+// Refuses a library that someone else could have replaced; `info` is the opened file's status.
+void CheckOwnership(const fs::path& file, const struct stat& info) {
+  if ((info.st_mode & S_IWOTH) != 0) {
     throw ConfigError("Refusing to load plugin library '" + file.string() +
                       "': it is writable by other users, so anyone could have replaced its code.");
   }
   const fs::path dir = file.parent_path();
-  if (::stat(dir.c_str(), &info) == 0 && (info.st_mode & S_IWOTH) != 0) {
+  struct stat dir_info {};
+  if (::stat(dir.c_str(), &dir_info) == 0 && (dir_info.st_mode & S_IWOTH) != 0) {
     throw ConfigError("Refusing to load plugin library '" + file.string() + "': its folder '" +
                       dir.string() +
                       "' is writable by other users, so anyone could have put it there.");
   }
+}
+
+// An open file, closed with the object unless released.
+class FileDescriptor {
+ public:
+  explicit FileDescriptor(int fd = -1) : fd_(fd) {}
+  ~FileDescriptor() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FileDescriptor(FileDescriptor&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+  FileDescriptor& operator=(FileDescriptor&& other) noexcept {
+    std::swap(fd_, other.fd_);
+    return *this;
+  }
+  int get() const { return fd_; }
+  void Release() { fd_ = -1; }
+
+ private:
+  int fd_;
+};
+
+// Opens `file` once and checks what was opened: a regular file nobody else may write, an ELF
+// library of this host whose segments lie within it. `info` receives its status.
+FileDescriptor OpenChecked(const fs::path& file, struct stat& info) {
+  // O_NONBLOCK: a FIFO named like a library must not block the open; it is refused below.
+  FileDescriptor fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK));
+  if (fd.get() < 0 || ::fstat(fd.get(), &info) != 0) {
+    const std::string reason = std::strerror(errno);
+    throw ConfigError("Cannot read plugin library " + Label(file) + ": " + reason + ".");
+  }
+  if (!S_ISREG(info.st_mode)) {
+    throw ConfigError("Plugin library " + Label(file) + " is " +
+                      (S_ISDIR(info.st_mode) ? "a folder" : "a device, FIFO or socket") +
+                      ", not a library file.");
+  }
+  CheckOwnership(file, info);
+  detail::CheckElfLibrary(fd.get(), static_cast<std::uint64_t>(info.st_size), Label(file));
+  return fd;
 }
 
 void CheckInfo(const PluginInfo& info, const fs::path& file, std::string_view name) {
@@ -205,7 +260,8 @@ std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Ro
 
 std::shared_ptr<const Plugin> PluginLoader::OpenFile(const fs::path& file,
                                                      std::string_view name) const {
-  CheckOwnership(file);
+  struct stat checked {};
+  const FileDescriptor fd = OpenChecked(file, checked);
   auto library = std::make_shared<boost::dll::shared_library>();
   try {
     library->load(file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);

@@ -66,7 +66,8 @@ class FDI_EXPORT Plugin {
 /// anything else (ABI version, build fingerprint, role) and opens them. The search path is, in
 /// order: the `--plugin-path` entries, `FDI_PLUGIN_PATH`, the install dir, the build tree. A config
 /// names plugins, never files, so only this path decides what code may be loaded; a library or
-/// folder writable by others is refused.
+/// folder writable by others is refused, and so is a library whose ELF headers do not fit its
+/// file (a truncated copy would be mapped past its end and kill the process).
 class FDI_EXPORT PluginLoader {
  public:
   struct SearchDir {
@@ -99,6 +100,8 @@ class FDI_EXPORT PluginLoader {
  private:
   struct BuiltInTag {};
   explicit PluginLoader(BuiltInTag);
+  /// Opens the library file once and checks it (ownership, ELF headers against the file's size)
+  /// before it is mapped.
   std::shared_ptr<const Plugin> OpenFile(const std::filesystem::path& file,
                                          std::string_view name) const;
   std::string Searched() const;

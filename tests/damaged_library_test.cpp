@@ -1,0 +1,213 @@
+// Damaged and foreign library files on the plugin path: each is refused before it is mapped,
+// with a message naming the file, and never stops the others from loading or being listed. A
+// library mapped past the end of its file kills the process that maps it (SIGBUS), so the
+// damaged ones are opened in a child process (a death test) that reports what it got.
+
+#include <elf.h>
+#include <link.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "fdi/error.hpp"
+#include "fdi/loader.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::AllOf;
+using ::testing::ExitedWithCode;
+using ::testing::HasSubstr;
+
+const fs::path kIntact = fs::path(FDI_SHIPPED_PLUGIN_DIR) / "libfdi_linear.so";
+
+bool Mapped(const std::string& library_file) {
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    if (line.find(library_file) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// `bytes` written to `file`, readable by all and writable by its owner only (the loader refuses
+// a library others may write, whatever the umask).
+void WriteLibrary(const fs::path& file, const std::string& bytes) {
+  test::WriteText(file, bytes);
+  fs::permissions(file, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
+                            fs::perms::others_read);
+}
+
+ElfW(Ehdr) HeaderOf(const std::string& bytes) {
+  ElfW(Ehdr) header{};
+  std::memcpy(&header, bytes.data(), sizeof header);
+  return header;
+}
+
+// The intact library with `length` bytes at `offset` replaced by `value`'s.
+template <class T>
+std::string Patched(std::string bytes, std::size_t offset, T value) {
+  std::memcpy(bytes.data() + offset, &value, sizeof value);
+  return bytes;
+}
+
+// Opens plugin `name` in the child process of a death test: it exits 0 with the ConfigError's
+// message on stderr, or 1 when the library loaded.
+void OpenInChild(const PluginLoader& loader, const std::string& name) {
+  try {
+    loader.Open(name);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(0);
+  }
+  std::fprintf(stderr, "the library was loaded\n");
+  std::_Exit(1);
+}
+
+// Plugin `name` in `dir` is refused with a ConfigError that names `file` and says `what`.
+void ExpectRefused(const fs::path& dir, const std::string& name, const fs::path& file,
+                   const std::string& what) {
+  const PluginLoader loader({dir.string()}, /*use_environment=*/false);
+  EXPECT_EXIT(OpenInChild(loader, name), ExitedWithCode(0),
+              AllOf(HasSubstr("Plugin library '" + file.string() + "'"), HasSubstr(what)));
+}
+
+// A folder holding libfdi_linear.so made of `bytes`, refused with a message that says `what`.
+void ExpectLinearRefused(const std::string& bytes, const std::string& what) {
+  test::TempDir dir;
+  WriteLibrary(dir / "libfdi_linear.so", bytes);
+  ExpectRefused(dir.path(), "linear", dir / "libfdi_linear.so", what);
+}
+
+TEST(DamagedLibrary, TruncatedCopiesAreRefusedBeforeTheyAreMapped) {
+  const std::string intact = test::ReadText(kIntact);
+  const ElfW(Ehdr) header = HeaderOf(intact);
+  const std::size_t size = intact.size();
+  const std::size_t in_program_headers = header.e_phoff + header.e_phentsize * 3 / 2;
+  ASSERT_LT(in_program_headers, size / 2);
+  const auto cut = [&](std::size_t length) { return intact.substr(0, length); };
+  const auto long_but = [](std::size_t length) {
+    return "is damaged: it is " + std::to_string(length) + " bytes long but its ";
+  };
+  {
+    SCOPED_TRACE("empty");
+    ExpectLinearRefused(cut(0), "is damaged: it is empty (0 bytes); rebuild or reinstall it.");
+  }
+  {
+    SCOPED_TRACE("inside the ELF header");
+    ExpectLinearRefused(cut(20),
+                        "is damaged: it is 20 bytes long, shorter than an ELF header, "
+                        "which is " +
+                            std::to_string(sizeof header) + " bytes");
+  }
+  {
+    SCOPED_TRACE("inside the program headers");
+    ExpectLinearRefused(cut(in_program_headers),
+                        long_but(in_program_headers) + "program header table ends at byte " +
+                            std::to_string(header.e_phoff + header.e_phnum * header.e_phentsize));
+  }
+  {
+    SCOPED_TRACE("mid-file");
+    ExpectLinearRefused(cut(size / 2), long_but(size / 2));
+    ExpectLinearRefused(cut(size / 2), "(a truncated copy?); rebuild or reinstall it.");
+  }
+  {
+    SCOPED_TRACE("one byte short");
+    ExpectLinearRefused(cut(size - 1), long_but(size - 1));
+    ExpectLinearRefused(cut(size - 1), "ends at byte " + std::to_string(size));
+  }
+}
+
+TEST(DamagedLibrary, ForeignFilesAreRefusedSayingWhatTheyAre) {
+  const std::string intact = test::ReadText(kIntact);
+  {
+    SCOPED_TRACE("magic");
+    ExpectLinearRefused(Patched(intact, 1, 'X'),
+                        "is not a shared library: it does not begin with the ELF signature");
+  }
+  {
+    SCOPED_TRACE("machine");
+    const std::uint16_t other = HeaderOf(intact).e_machine == EM_AARCH64 ? EM_X86_64 : EM_AARCH64;
+    ExpectLinearRefused(Patched(intact, offsetof(ElfW(Ehdr), e_machine), other),
+                        "is built for " + std::string(other == EM_AARCH64 ? "AArch64" : "x86-64"));
+  }
+  {
+    SCOPED_TRACE("class");
+    const unsigned char other = sizeof(void*) == 8 ? ELFCLASS32 : ELFCLASS64;
+    ExpectLinearRefused(Patched(intact, EI_CLASS, other), "-bit library, but this fdi is ");
+  }
+  {
+    SCOPED_TRACE("type");
+    ExpectLinearRefused(Patched(intact, offsetof(ElfW(Ehdr), e_type), std::uint16_t{ET_EXEC}),
+                        "is an executable (ELF type EXEC), not a shared library");
+  }
+  {
+    SCOPED_TRACE("text file");
+    ExpectLinearRefused("#!/bin/sh\necho not a library\n", "is not a shared library");
+  }
+  {
+    SCOPED_TRACE("folder");
+    test::TempDir dir;
+    fs::create_directory(dir / "libfdi_x.so");
+    ExpectRefused(dir.path(), "x", dir / "libfdi_x.so", "is a folder, not a library file");
+  }
+}
+
+TEST(DamagedLibrary, UnreadableLibraryIsRefused) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads every file";
+  test::TempDir dir;
+  fs::copy_file(kIntact, dir / "libfdi_linear.so");
+  fs::permissions(dir / "libfdi_linear.so", fs::perms::owner_write);
+  const PluginLoader loader({dir.path().string()}, false);
+  EXPECT_EXIT(OpenInChild(loader, "linear"), ExitedWithCode(0),
+              HasSubstr("Cannot read plugin library '" + (dir / "libfdi_linear.so").string() +
+                        "': Permission denied"));
+}
+
+TEST(DamagedLibrary, ALinkIsCheckedAsTheFileItLeadsTo) {
+  test::TempDir dir;
+  fs::create_directory(dir / "store");
+  const std::string intact = test::ReadText(kIntact);
+  WriteLibrary(dir / "store/linear.so.1", intact.substr(0, intact.size() / 2));
+  fs::create_directory(dir / "path");
+  fs::create_symlink("../store/linear.so.1", dir / "path/libfdi_linear.so");
+  ExpectRefused(dir / "path", "linear", dir / "path/libfdi_linear.so",
+                "(a link to '" + (dir / "store/linear.so.1").string() + "') is damaged: it is " +
+                    std::to_string(intact.size() / 2) + " bytes long");
+
+  // An intact library behind a link loads under the link's name.
+  fs::rename(dir / "store/linear.so.1", dir / "store/old");
+  WriteLibrary(dir / "store/linear.so.1", intact);
+  const auto plugin = PluginLoader({(dir / "path").string()}, false).Open("linear");
+  EXPECT_EQ(plugin->name(), "linear");
+  EXPECT_EQ(plugin->file(), dir / "path/libfdi_linear.so");
+}
+
+TEST(DamagedLibrary, TheIntactCopyLoadsAndIsMappedFromItsFile) {
+  test::TempDir dir;
+  const fs::path copy = dir / "libfdi_linear.so";
+  WriteLibrary(copy, test::ReadText(kIntact));
+  {
+    const auto plugin = PluginLoader({dir.path().string()}, false).Open("linear");
+    EXPECT_EQ(plugin->name(), "linear");
+    EXPECT_EQ(plugin->role(), Role::kModel);
+    EXPECT_EQ(plugin->file(), copy);
+    EXPECT_TRUE(Mapped(copy.string()));
+  }
+  EXPECT_FALSE(Mapped(copy.string()));
+}
+
+}  // namespace
+}  // namespace fdi
