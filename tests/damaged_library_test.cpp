@@ -17,7 +17,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "fdi/error.hpp"
 #include "fdi/loader.hpp"
@@ -30,6 +32,7 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::ExitedWithCode;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const fs::path kIntact = fs::path(FDI_SHIPPED_PLUGIN_DIR) / "libfdi_linear.so";
 
@@ -207,6 +210,43 @@ TEST(DamagedLibrary, TheIntactCopyLoadsAndIsMappedFromItsFile) {
     EXPECT_TRUE(Mapped(copy.string()));
   }
   EXPECT_FALSE(Mapped(copy.string()));
+}
+
+TEST(DamagedLibrary, ALibraryReplacedAfterListingIsCheckedAsItIsWhenOpened) {
+  test::TempDir dir;
+  const fs::path file = dir / "libfdi_linear.so";
+  const std::string intact = test::ReadText(kIntact);
+  WriteLibrary(file, intact);
+  const PluginLoader loader({dir.path().string()}, false);
+  bool listed = false;
+  for (const auto& listing : loader.List()) {
+    listed = listed || (listing.name == "linear" && listing.plugin && listing.file == file);
+  }
+  ASSERT_TRUE(listed);
+  // Replaced the way an install does it: a new file renamed over the old one.
+  WriteLibrary(dir / "new", intact.substr(0, intact.size() / 2));
+  fs::rename(dir / "new", file);
+  EXPECT_EXIT(OpenInChild(loader, "linear"), ExitedWithCode(0),
+              AllOf(HasSubstr("Plugin library '" + file.string() + "' is damaged"),
+                    Not(HasSubstr("/proc/"))));
+}
+
+// The dynamic loader knows a loaded library by the path it was opened by: libraries opened
+// through descriptors must each keep a path of their own while they are loaded.
+TEST(DamagedLibrary, EveryLoadedLibraryKeepsAPathOfItsOwn) {
+  const auto open = [](const std::string& name) {
+    return PluginLoader({FDI_SHIPPED_PLUGIN_DIR}, false).Open(name);
+  };
+  const auto first = open("linear");
+  EXPECT_EQ(open("linear")->name(), "linear") << "a second loader of a loaded library";
+  EXPECT_EQ(open("never_alarm")->name(), "never_alarm") << "after the second one let go";
+  std::vector<std::shared_ptr<const Plugin>> held;
+  for (const std::string name :
+       {"difference", "fixed_threshold", "two_sided_cusum", "csv_replay"}) {
+    held.push_back(open(name));
+    EXPECT_EQ(held.back()->name(), name);
+    EXPECT_EQ(open("never_alarm")->name(), "never_alarm") << "after " << name;
+  }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "fdi/loader.hpp"
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -109,6 +110,57 @@ FileDescriptor OpenChecked(const fs::path& file, struct stat& info) {
   CheckOwnership(file, info);
   detail::CheckElfLibrary(fd.get(), static_cast<std::uint64_t>(info.st_size), Label(file));
   return fd;
+}
+
+// The path the dynamic loader is given for the file checked on `fd`, so that the file checked is
+// the file mapped even if `file` is replaced meanwhile: the descriptor's entry in /proc (by pid,
+// which other processes can open too: debuggers and symbolizers read a library by the name the
+// dynamic loader keeps), or `file` itself where /proc does not lead to it.
+std::string LoadPath(int fd, const struct stat& checked, const fs::path& file) {
+  const std::string n = std::to_string(fd);
+  for (const std::string& path :
+       {"/proc/" + std::to_string(::getpid()) + "/fd/" + n, "/proc/self/fd/" + n, file.string()}) {
+    struct stat info {};
+    if (::stat(path.c_str(), &info) == 0 && info.st_dev == checked.st_dev &&
+        info.st_ino == checked.st_ino) {
+      return path;
+    }
+  }
+  throw ConfigError("Plugin library '" + file.string() +
+                    "' was replaced while it was being opened; try again.");
+}
+
+// A library loaded through the /proc entry of the descriptor it was checked on. The dynamic
+// loader knows a loaded library by the path it was opened by and hands out the loaded one when
+// asked for that path again; a closed descriptor's number is reused by the next open, so the
+// descriptor stays open as long as a loaded library answers to its path.
+struct LoadedLibrary {
+  LoadedLibrary() = default;
+  LoadedLibrary(const LoadedLibrary&) = delete;
+  LoadedLibrary& operator=(const LoadedLibrary&) = delete;
+  ~LoadedLibrary() {
+    library.unload();
+    if (fd.get() < 0 || !through_fd) return;
+    // Still loaded (opened by another loader too, or never unloaded): keep its path taken.
+    if (void* handle = ::dlopen(load_path.c_str(), RTLD_LAZY | RTLD_NOLOAD)) {
+      ::dlclose(handle);
+      fd.Release();
+    }
+  }
+
+  FileDescriptor fd;
+  std::string load_path;
+  bool through_fd = false;
+  boost::dll::shared_library library;
+};
+
+// `text` with every `from` replaced by `to`.
+std::string Replaced(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at)) {
+    text.replace(at, from.size(), to);
+    at += to.size();
+  }
+  return text;
 }
 
 void CheckInfo(const PluginInfo& info, const fs::path& file, std::string_view name) {
@@ -260,26 +312,31 @@ std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Ro
 
 std::shared_ptr<const Plugin> PluginLoader::OpenFile(const fs::path& file,
                                                      std::string_view name) const {
+  auto loaded = std::make_shared<LoadedLibrary>();
   struct stat checked {};
-  const FileDescriptor fd = OpenChecked(file, checked);
-  auto library = std::make_shared<boost::dll::shared_library>();
+  loaded->fd = OpenChecked(file, checked);
+  loaded->load_path = LoadPath(loaded->fd.get(), checked, file);
+  loaded->through_fd = loaded->load_path != file.string();
+  boost::dll::shared_library& library = loaded->library;
   try {
-    library->load(file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
+    library.load(loaded->load_path,
+                 boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
   } catch (const std::exception& e) {
-    throw ConfigError("Cannot load plugin library '" + file.string() + "': " + e.what() + ".");
+    throw ConfigError("Cannot load plugin library '" + file.string() +
+                      "': " + Replaced(e.what(), loaded->load_path, file.string()) + ".");
   }
   for (const char* symbol : {"fdi_plugin_info", "fdi_plugin_create"}) {
-    if (!library->has(symbol)) {
+    if (!library.has(symbol)) {
       throw ConfigError("'" + file.string() + "' is not an fdi plugin: it has no symbol '" +
                         symbol +
                         "' (a plugin ends with the line FDI_PLUGIN(Class, version, "
                         "description)).");
     }
   }
-  const PluginInfo& info = library->get_alias<PluginInfoFunction>("fdi_plugin_info")();
+  const PluginInfo& info = library.get_alias<PluginInfoFunction>("fdi_plugin_info")();
   CheckInfo(info, file, name);
-  auto* create = &library->get_alias<PluginCreateFunction>("fdi_plugin_create");
-  return std::make_shared<const Plugin>(std::shared_ptr<const void>(library), info, create, file);
+  auto* create = &library.get_alias<PluginCreateFunction>("fdi_plugin_create");
+  return std::make_shared<const Plugin>(std::shared_ptr<const void>(loaded), info, create, file);
 }
 
 std::vector<PluginLoader::Listing> PluginLoader::List() const {

@@ -101,7 +101,7 @@ class FDI_EXPORT PluginLoader {
   struct BuiltInTag {};
   explicit PluginLoader(BuiltInTag);
   /// Opens the library file once and checks it (ownership, ELF headers against the file's size)
-  /// before it is mapped.
+  /// before it is mapped; the dynamic loader then maps the file checked, by its descriptor.
   std::shared_ptr<const Plugin> OpenFile(const std::filesystem::path& file,
                                          std::string_view name) const;
   std::string Searched() const;
