@@ -12,14 +12,15 @@ function(fdi_add_test_plugin name file registered)
                         LIBRARY_OUTPUT_DIRECTORY ${FDI_TEST_PLUGIN_DIR})
 endfunction()
 fdi_add_test_plugin(thrower thrower.cpp thrower)
+fdi_add_test_plugin(schema_thrower thrower.cpp schema_thrower FDI_THROWER_IN_SCHEMA)
 fdi_add_test_plugin(bad_abi bad_abi.cpp bad_abi FDI_ABI_VERSION=999)
 fdi_add_test_plugin(misnamed misnamed.cpp something_else)
 fdi_add_test_plugin(bad_fingerprint bad_fingerprint.cpp bad_fingerprint)
 add_library(fdi_test_plugin_no_symbol MODULE plugins/no_symbol.cpp)
 set_target_properties(fdi_test_plugin_no_symbol PROPERTIES PREFIX "lib" OUTPUT_NAME fdi_no_symbol
                       LIBRARY_OUTPUT_DIRECTORY ${FDI_TEST_PLUGIN_DIR})
-set(FDI_TEST_PLUGINS fdi_test_plugin_thrower fdi_test_plugin_bad_abi fdi_test_plugin_misnamed
-    fdi_test_plugin_bad_fingerprint fdi_test_plugin_no_symbol)
+set(FDI_TEST_PLUGINS fdi_test_plugin_thrower fdi_test_plugin_schema_thrower fdi_test_plugin_bad_abi
+    fdi_test_plugin_misnamed fdi_test_plugin_bad_fingerprint fdi_test_plugin_no_symbol)
 set(FDI_SHIPPED_PLUGINS fdi_plugin_csv_replay fdi_plugin_linear fdi_plugin_difference
     fdi_plugin_fixed_threshold fdi_plugin_two_sided_cusum fdi_plugin_mlp fdi_plugin_lemma1_threshold
     fdi_plugin_adaptive_cusum fdi_plugin_page_hinkley fdi_plugin_glr fdi_plugin_never_alarm

@@ -190,6 +190,14 @@ TEST(DamagedLibrary, ALinkIsCheckedAsTheFileItLeadsTo) {
                 "(a link to '" + (dir / "store/linear.so.1").string() + "') is damaged: it is " +
                     std::to_string(intact.size() / 2) + " bytes long");
 
+  // A link to nowhere is the library found, not a reason to load another copy.
+  fs::create_symlink("../store/absent.so", dir / "path/libfdi_difference.so");
+  const PluginLoader loader({(dir / "path").string(), FDI_SHIPPED_PLUGIN_DIR}, false);
+  EXPECT_EXIT(
+      OpenInChild(loader, "difference"), ExitedWithCode(0),
+      HasSubstr("Cannot read plugin library '" + (dir / "path/libfdi_difference.so").string() +
+                "' (a link to '../store/absent.so'): No such file or directory."));
+
   // An intact library behind a link loads under the link's name.
   fs::rename(dir / "store/linear.so.1", dir / "store/old");
   WriteLibrary(dir / "store/linear.so.1", intact);
@@ -247,6 +255,58 @@ TEST(DamagedLibrary, EveryLoadedLibraryKeepsAPathOfItsOwn) {
     EXPECT_EQ(held.back()->name(), name);
     EXPECT_EQ(open("never_alarm")->name(), "never_alarm") << "after " << name;
   }
+}
+
+// List() in a child process: one line per plugin, "name: ok" or "name: file: problem".
+void ListInChild(const PluginLoader& loader) {
+  std::fprintf(stderr, "\n");
+  for (const auto& listing : loader.List()) {
+    if (listing.plugin) {
+      std::fprintf(stderr, "%s: ok\n", listing.name.c_str());
+    } else {
+      std::fprintf(stderr, "%s: %s: %s\n", listing.name.c_str(), listing.file.c_str(),
+                   listing.problem.c_str());
+    }
+  }
+  std::_Exit(0);
+}
+
+TEST(DamagedLibrary, ListShowsEveryGoodPluginAndWhyEachBrokenOneCannotBeUsed) {
+  test::TempDir dir;
+  std::vector<std::string> good;
+  for (const auto& entry : fs::directory_iterator(FDI_SHIPPED_PLUGIN_DIR)) {
+    const std::string file = entry.path().filename().string();
+    if (!file.starts_with("libfdi_") || !file.ends_with(".so")) continue;
+    std::string bytes = test::ReadText(entry.path());
+    if (file == "libfdi_linear.so") {
+      bytes.resize(bytes.size() / 2);
+    } else {
+      good.push_back(file.substr(7, file.size() - 10));
+    }
+    WriteLibrary(dir / file, bytes);
+  }
+  ASSERT_GE(good.size(), 5u);
+  WriteLibrary(dir / "libfdi_notes.so", "not a library\n");
+  fs::create_directory(dir / "libfdi_folder.so");
+  fs::copy_file(std::string(FDI_TEST_PLUGIN_DIR) + "/libfdi_schema_thrower.so",
+                dir / "libfdi_schema_thrower.so");
+
+  std::vector<::testing::Matcher<const std::string&>> expected;
+  for (const auto& name : good) expected.push_back(HasSubstr("\n" + name + ": ok\n"));
+  const std::string linear = (dir / "libfdi_linear.so").string();
+  expected.push_back(
+      HasSubstr("linear: " + linear + ": Plugin library '" + linear + "' is damaged: it is "));
+  expected.push_back(HasSubstr("notes: " + (dir / "libfdi_notes.so").string() +
+                               ": Plugin library '" + (dir / "libfdi_notes.so").string() +
+                               "' is not a shared library"));
+  expected.push_back(HasSubstr("folder: " + (dir / "libfdi_folder.so").string() +
+                               ": Plugin library '" + (dir / "libfdi_folder.so").string() +
+                               "' is a folder"));
+  expected.push_back(
+      HasSubstr("libfdi_schema_thrower.so' failed while declaring its "
+                "parameters: the parameter declarations refused"));
+  const PluginLoader loader({dir.path().string()}, false);
+  EXPECT_EXIT(ListInChild(loader), ExitedWithCode(0), ::testing::AllOfArray(expected));
 }
 
 }  // namespace

@@ -266,6 +266,17 @@ std::string PluginLoader::Searched() const {
   return text;
 }
 
+fs::path PluginLoader::Find(std::string_view name) const {
+  for (const auto& [dir, origin] : search_path_) {
+    const fs::path file = dir / LibraryName(name);
+    // A link to nowhere is found too: it is the library asked for, and loading it says what
+    // is wrong, where skipping it would load another copy.
+    std::error_code ec;
+    if (fs::exists(fs::symlink_status(file, ec))) return file;
+  }
+  return {};
+}
+
 std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Role* expected,
                                                  std::string_view context) const {
   const std::string who = context.empty() ? "" : std::string(context) + ": ";
@@ -285,14 +296,7 @@ std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Ro
       CheckInfo(info, "(built in)", name);
       plugin = std::make_shared<const Plugin>(nullptr, info, it->second.create, "(built in)");
     } else {
-      for (const auto& [dir, origin] : search_path_) {
-        const fs::path file = dir / LibraryName(name);
-        std::error_code ec;
-        if (fs::exists(file, ec)) {
-          plugin = OpenFile(file, name);
-          break;
-        }
-      }
+      if (const fs::path file = Find(name); !file.empty()) plugin = OpenFile(file, name);
       if (!plugin) {
         throw ConfigError(who + "no plugin named '" + std::string(name) + "' (no file " +
                           LibraryName(name) + " on the plugin search path)." + Searched() +
@@ -336,7 +340,12 @@ std::shared_ptr<const Plugin> PluginLoader::OpenFile(const fs::path& file,
   const PluginInfo& info = library.get_alias<PluginInfoFunction>("fdi_plugin_info")();
   CheckInfo(info, file, name);
   auto* create = &library.get_alias<PluginCreateFunction>("fdi_plugin_create");
-  return std::make_shared<const Plugin>(std::shared_ptr<const void>(loaded), info, create, file);
+  try {
+    return std::make_shared<const Plugin>(std::shared_ptr<const void>(loaded), info, create, file);
+  } catch (const std::exception& e) {
+    throw ConfigError("Plugin library '" + file.string() +
+                      "' failed while declaring its parameters: " + e.what());
+  }
 }
 
 std::vector<PluginLoader::Listing> PluginLoader::List() const {
@@ -352,11 +361,12 @@ std::vector<PluginLoader::Listing> PluginLoader::List() const {
     names.erase(std::unique(names.begin(), names.end()), names.end());
   }
   for (const auto& name : names) {
-    Listing listing{name, {}, nullptr, ""};
+    Listing listing{name, built_in_ ? fs::path("(built in)") : Find(name), nullptr, ""};
+    // One library that cannot be used, whatever it throws, leaves the others listed.
     try {
       listing.plugin = Open(name);
       listing.file = listing.plugin->file();
-    } catch (const Error& e) {
+    } catch (const std::exception& e) {
       listing.problem = e.what();
     }
     listings.push_back(std::move(listing));

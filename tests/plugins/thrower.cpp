@@ -1,11 +1,18 @@
 // Test plugin: a residual generator that throws a plugin-defined exception at sample `at`
 // (counted from 0 after each Reset), to check the chain names stage and plugin in the error.
+// Built with FDI_THROWER_IN_SCHEMA, it throws while declaring its parameters, when it is opened.
 
 #include <stdexcept>
 
 #include "fdi/plugin.hpp"
 
 namespace {
+
+#ifdef FDI_THROWER_IN_SCHEMA
+constexpr bool kThrowInSchema = true;
+#else
+constexpr bool kThrowInSchema = false;
+#endif
 
 struct ThrowerFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -14,6 +21,7 @@ struct ThrowerFailure : std::runtime_error {
 class Thrower final : public fdi::ResidualGenerator {
  public:
   static void DeclareParams(fdi::ParamSchema& s) {
+    if (kThrowInSchema) throw ThrowerFailure("the parameter declarations refused");
     s.Required("input", fdi::ParamType::kString, "", "Channel passed through");
     s.Add("at", 3, "samples", "Throw at this sample").Min(0);
     s.Add("in_constructor", false, "", "Throw while being created instead");

@@ -90,16 +90,20 @@ class FDI_EXPORT PluginLoader {
 
   struct Listing {
     std::string name;
-    std::filesystem::path file;
+    std::filesystem::path file;            // the library found, opened or not
     std::shared_ptr<const Plugin> plugin;  // null when it could not be opened
     std::string problem;                   // why not
   };
-  /// Every plugin on the search path (the first of each name wins), opened to read its info.
+  /// Every plugin on the search path (the first of each name wins), opened to read its info. A
+  /// library that cannot be opened (damaged, unreadable, not a plugin, built for another fdi)
+  /// is listed with its problem; it never stops the listing of the others.
   std::vector<Listing> List() const;
 
  private:
   struct BuiltInTag {};
   explicit PluginLoader(BuiltInTag);
+  /// The first library of plugin `name` on the search path, or an empty path.
+  std::filesystem::path Find(std::string_view name) const;
   /// Opens the library file once and checks it (ownership, ELF headers against the file's size)
   /// before it is mapped; the dynamic loader then maps the file checked, by its descriptor.
   std::shared_ptr<const Plugin> OpenFile(const std::filesystem::path& file,
