@@ -98,7 +98,10 @@ int Plugins(const std::vector<std::string>& args) {
   if (p.help) {
     PrintHelp("fdi plugins [NAME] [--plugin-path DIR]",
               "Lists every plugin on the search path with its role, version and description; with "
-              "NAME, prints that plugin's parameters with default, unit and help.",
+              "NAME, prints that plugin's parameters with default, unit and help. A library that "
+              "cannot be used (damaged, unreadable, not a plugin, built for another fdi) is listed "
+              "with the role (broken) and its file, the reason goes to stderr, and the command "
+              "exits 1 once the whole table is printed.",
               options);
     return kOk;
   }
@@ -128,6 +131,7 @@ int Plugins(const std::vector<std::string>& args) {
                 << listing.plugin->version() << " | " << listing.plugin->description() << " |\n";
     } else {
       ++problems;
+      std::cout << "| " << listing.name << " | (broken) | | " << listing.file.string() << " |\n";
       std::cerr << "fdi: plugin '" << listing.name << "' cannot be used: " << listing.problem
                 << "\n";
     }
