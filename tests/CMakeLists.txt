@@ -96,7 +96,8 @@ add_executable(fdi_cli_test cli_test.cpp)
 target_link_libraries(fdi_cli_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
 target_include_directories(fdi_cli_test PRIVATE support)
 target_compile_definitions(fdi_cli_test PRIVATE FDI_EXE="$<TARGET_FILE:fdi_cli>"
-  FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  FDI_TEST_PLUGIN_DIR="${FDI_TEST_PLUGIN_DIR}" FDI_SHIPPED_PLUGIN_DIR="${FDI_BUILD_PLUGIN_DIR}"
+  FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(fdi_cli_test fdi_cli ${FDI_TEST_PLUGINS} ${FDI_SHIPPED_PLUGINS}
                  fdi_plugin_ship_propulsion)
 gtest_discover_tests(fdi_cli_test DISCOVERY_TIMEOUT 60)

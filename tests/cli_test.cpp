@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "fdi_test_support.hpp"
 
@@ -88,6 +90,43 @@ TEST(Cli, PluginsListsRoleVersionAndDescription) {
   EXPECT_THAT(r.output, HasSubstr("| linear | model |"));
   EXPECT_THAT(r.output, HasSubstr("| difference | residual |"));
   EXPECT_THAT(r.output, HasSubstr("| two_sided_cusum | detector |"));
+}
+
+// A truncated copy of a plugin library first on the search path (the build tree behind it holds
+// the intact one): `fdi plugins` exits without a signal, lists every other plugin and names the
+// damaged one, and a config using it is refused with the file named.
+TEST(Cli, ADamagedPluginLibraryIsNamedAndTheOthersStillWork) {
+  namespace fs = std::filesystem;
+  test::TempDir dir;
+  std::vector<std::string> others;
+  for (const auto& entry : fs::directory_iterator(FDI_SHIPPED_PLUGIN_DIR)) {
+    const std::string file = entry.path().filename().string();
+    if (!file.starts_with("libfdi_") || !file.ends_with(".so")) continue;
+    fs::copy_file(entry.path(), dir / file);
+    if (file != "libfdi_linear.so") others.push_back(file.substr(7, file.size() - 10));
+  }
+  const fs::path damaged = dir / "libfdi_linear.so";
+  ASSERT_TRUE(fs::exists(damaged));
+  fs::resize_file(damaged, fs::file_size(damaged) / 2);
+  const std::string path = " --plugin-path " + dir.path().string();
+
+  const Result list = Fdi("plugins" + path);
+  EXPECT_EQ(list.status, 1) << "a signal shows as 128 + its number: " << list.output;
+  for (const auto& name : others) EXPECT_THAT(list.output, HasSubstr("| " + name + " | ")) << name;
+  EXPECT_THAT(list.output, HasSubstr("| difference | residual | "));
+  EXPECT_THAT(list.output, HasSubstr("| linear | (broken) | | " + damaged.string() + " |"));
+  EXPECT_THAT(list.output, HasSubstr("plugin 'linear' cannot be used: Plugin library '" +
+                                     damaged.string() + "' is damaged: it is "));
+  EXPECT_THAT(list.output, HasSubstr("(a truncated copy?)"));
+  EXPECT_THAT(list.output, HasSubstr("\nsearch path:\n  " + dir.path().string()));
+
+  test::WriteText(dir / "data.csv", "t,u,y\n0,1,1\n1,2,2\n");
+  test::WriteText(dir / "chain.ini",
+                  "[plant]\nplugin = csv_replay\nfile = data.csv\n"
+                  "[model.y]\nplugin = linear\ninputs = u\ntarget = y\noutput = y_hat\n");
+  const Result check = Fdi("check " + (dir / "chain.ini").string() + path);
+  EXPECT_EQ(check.status, 2) << check.output;
+  EXPECT_THAT(check.output, HasSubstr("Plugin library '" + damaged.string() + "' is damaged"));
 }
 
 TEST(Cli, PluginsNamePrintsParametersWithDefaultsUnitsAndHelp) {
