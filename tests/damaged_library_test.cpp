@@ -14,10 +14,11 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,17 +54,41 @@ void WriteLibrary(const fs::path& file, const std::string& bytes) {
                             fs::perms::others_read);
 }
 
-ElfW(Ehdr) HeaderOf(const std::string& bytes) {
+// A copy of the intact library at `file`, cut to `length` bytes when given. (Copied and cut
+// in place: a debug build's library is tens of megabytes.)
+void CopyIntact(const fs::path& file, std::optional<std::uintmax_t> length = std::nullopt) {
+  fs::copy_file(kIntact, file);
+  if (length) fs::resize_file(file, *length);
+}
+
+// `value`'s bytes written over `file`'s at `offset`.
+template <class T>
+void Patch(const fs::path& file, std::size_t offset, T value) {
+  std::fstream out(file, std::ios::in | std::ios::out | std::ios::binary);
+  out.seekp(static_cast<std::streamoff>(offset));
+  out.write(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+ElfW(Ehdr) IntactHeader() {
   ElfW(Ehdr) header{};
-  std::memcpy(&header, bytes.data(), sizeof header);
+  std::ifstream in(kIntact, std::ios::binary);
+  in.read(reinterpret_cast<char*>(&header), sizeof header);
   return header;
 }
 
-// The intact library with `length` bytes at `offset` replaced by `value`'s.
+// Makes the library file at its argument.
+using Damage = std::function<void(const fs::path&)>;
+
+Damage Cut(std::uintmax_t length) {
+  return [length](const fs::path& file) { CopyIntact(file, length); };
+}
+
 template <class T>
-std::string Patched(std::string bytes, std::size_t offset, T value) {
-  std::memcpy(bytes.data() + offset, &value, sizeof value);
-  return bytes;
+Damage Patched(std::size_t offset, T value) {
+  return [offset, value](const fs::path& file) {
+    CopyIntact(file);
+    Patch(file, offset, value);
+  };
 }
 
 // Opens plugin `name` in the child process of a death test: it exits 0 with the ConfigError's
@@ -87,78 +112,77 @@ void ExpectRefused(const fs::path& dir, const std::string& name, const fs::path&
               AllOf(HasSubstr("Plugin library '" + file.string() + "'"), HasSubstr(what)));
 }
 
-// A folder holding libfdi_linear.so made of `bytes`, refused with a message that says `what`.
-void ExpectLinearRefused(const std::string& bytes, const std::string& what) {
+// A folder holding libfdi_linear.so made by `damage`, refused with a message that says `what`.
+void ExpectLinearRefused(const Damage& damage, const std::string& what) {
   test::TempDir dir;
-  WriteLibrary(dir / "libfdi_linear.so", bytes);
+  damage(dir / "libfdi_linear.so");
   ExpectRefused(dir.path(), "linear", dir / "libfdi_linear.so", what);
 }
 
 TEST(DamagedLibrary, TruncatedCopiesAreRefusedBeforeTheyAreMapped) {
-  const std::string intact = test::ReadText(kIntact);
-  const ElfW(Ehdr) header = HeaderOf(intact);
-  const std::size_t size = intact.size();
-  const std::size_t in_program_headers = header.e_phoff + header.e_phentsize * 3 / 2;
+  const ElfW(Ehdr) header = IntactHeader();
+  const std::uintmax_t size = fs::file_size(kIntact);
+  const std::uintmax_t in_program_headers = header.e_phoff + header.e_phentsize * 3 / 2;
   ASSERT_LT(in_program_headers, size / 2);
-  const auto cut = [&](std::size_t length) { return intact.substr(0, length); };
-  const auto long_but = [](std::size_t length) {
+  const auto long_but = [](std::uintmax_t length) {
     return "is damaged: it is " + std::to_string(length) + " bytes long but its ";
   };
   {
     SCOPED_TRACE("empty");
-    ExpectLinearRefused(cut(0), "is damaged: it is empty (0 bytes); rebuild or reinstall it.");
+    ExpectLinearRefused(Cut(0), "is damaged: it is empty (0 bytes); rebuild or reinstall it.");
   }
   {
     SCOPED_TRACE("inside the ELF header");
-    ExpectLinearRefused(cut(20),
+    ExpectLinearRefused(Cut(20),
                         "is damaged: it is 20 bytes long, shorter than an ELF header, "
                         "which is " +
                             std::to_string(sizeof header) + " bytes");
   }
   {
     SCOPED_TRACE("inside the program headers");
-    ExpectLinearRefused(cut(in_program_headers),
+    ExpectLinearRefused(Cut(in_program_headers),
                         long_but(in_program_headers) + "program header table ends at byte " +
                             std::to_string(header.e_phoff + header.e_phnum * header.e_phentsize));
   }
   {
     SCOPED_TRACE("mid-file");
-    ExpectLinearRefused(cut(size / 2), long_but(size / 2));
-    ExpectLinearRefused(cut(size / 2), "(a truncated copy?); rebuild or reinstall it.");
+    ExpectLinearRefused(Cut(size / 2), long_but(size / 2));
+    ExpectLinearRefused(Cut(size / 2), "(a truncated copy?); rebuild or reinstall it.");
   }
   {
     SCOPED_TRACE("one byte short");
-    ExpectLinearRefused(cut(size - 1), long_but(size - 1));
-    ExpectLinearRefused(cut(size - 1), "ends at byte " + std::to_string(size));
+    ExpectLinearRefused(Cut(size - 1), long_but(size - 1));
+    ExpectLinearRefused(Cut(size - 1), "ends at byte " + std::to_string(size));
   }
 }
 
 TEST(DamagedLibrary, ForeignFilesAreRefusedSayingWhatTheyAre) {
-  const std::string intact = test::ReadText(kIntact);
   {
     SCOPED_TRACE("magic");
-    ExpectLinearRefused(Patched(intact, 1, 'X'),
+    ExpectLinearRefused(Patched(1, 'X'),
                         "is not a shared library: it does not begin with the ELF signature");
   }
   {
     SCOPED_TRACE("machine");
-    const std::uint16_t other = HeaderOf(intact).e_machine == EM_AARCH64 ? EM_X86_64 : EM_AARCH64;
-    ExpectLinearRefused(Patched(intact, offsetof(ElfW(Ehdr), e_machine), other),
+    const std::uint16_t other = IntactHeader().e_machine == EM_AARCH64 ? EM_X86_64 : EM_AARCH64;
+    ExpectLinearRefused(Patched(offsetof(ElfW(Ehdr), e_machine), other),
                         "is built for " + std::string(other == EM_AARCH64 ? "AArch64" : "x86-64"));
   }
   {
     SCOPED_TRACE("class");
     const unsigned char other = sizeof(void*) == 8 ? ELFCLASS32 : ELFCLASS64;
-    ExpectLinearRefused(Patched(intact, EI_CLASS, other), "-bit library, but this fdi is ");
+    ExpectLinearRefused(Patched(EI_CLASS, other), "-bit library, but this fdi is ");
   }
   {
     SCOPED_TRACE("type");
-    ExpectLinearRefused(Patched(intact, offsetof(ElfW(Ehdr), e_type), std::uint16_t{ET_EXEC}),
+    ExpectLinearRefused(Patched(offsetof(ElfW(Ehdr), e_type), std::uint16_t{ET_EXEC}),
                         "is an executable (ELF type EXEC), not a shared library");
   }
   {
     SCOPED_TRACE("text file");
-    ExpectLinearRefused("#!/bin/sh\necho not a library\n", "is not a shared library");
+    ExpectLinearRefused(
+        [](const fs::path& file) { WriteLibrary(file, "#!/bin/sh\necho not a library\n"); },
+        "is not a shared library");
   }
   {
     SCOPED_TRACE("folder");
@@ -182,13 +206,13 @@ TEST(DamagedLibrary, UnreadableLibraryIsRefused) {
 TEST(DamagedLibrary, ALinkIsCheckedAsTheFileItLeadsTo) {
   test::TempDir dir;
   fs::create_directory(dir / "store");
-  const std::string intact = test::ReadText(kIntact);
-  WriteLibrary(dir / "store/linear.so.1", intact.substr(0, intact.size() / 2));
+  const std::uintmax_t size = fs::file_size(kIntact);
+  CopyIntact(dir / "store/linear.so.1", size / 2);
   fs::create_directory(dir / "path");
   fs::create_symlink("../store/linear.so.1", dir / "path/libfdi_linear.so");
   ExpectRefused(dir / "path", "linear", dir / "path/libfdi_linear.so",
                 "(a link to '" + (dir / "store/linear.so.1").string() + "') is damaged: it is " +
-                    std::to_string(intact.size() / 2) + " bytes long");
+                    std::to_string(size / 2) + " bytes long");
 
   // A link to nowhere is the library found, not a reason to load another copy.
   fs::create_symlink("../store/absent.so", dir / "path/libfdi_difference.so");
@@ -200,7 +224,7 @@ TEST(DamagedLibrary, ALinkIsCheckedAsTheFileItLeadsTo) {
 
   // An intact library behind a link loads under the link's name.
   fs::rename(dir / "store/linear.so.1", dir / "store/old");
-  WriteLibrary(dir / "store/linear.so.1", intact);
+  CopyIntact(dir / "store/linear.so.1");
   const auto plugin = PluginLoader({(dir / "path").string()}, false).Open("linear");
   EXPECT_EQ(plugin->name(), "linear");
   EXPECT_EQ(plugin->file(), dir / "path/libfdi_linear.so");
@@ -209,7 +233,7 @@ TEST(DamagedLibrary, ALinkIsCheckedAsTheFileItLeadsTo) {
 TEST(DamagedLibrary, TheIntactCopyLoadsAndIsMappedFromItsFile) {
   test::TempDir dir;
   const fs::path copy = dir / "libfdi_linear.so";
-  WriteLibrary(copy, test::ReadText(kIntact));
+  CopyIntact(copy);
   {
     const auto plugin = PluginLoader({dir.path().string()}, false).Open("linear");
     EXPECT_EQ(plugin->name(), "linear");
@@ -223,8 +247,7 @@ TEST(DamagedLibrary, TheIntactCopyLoadsAndIsMappedFromItsFile) {
 TEST(DamagedLibrary, ALibraryReplacedAfterListingIsCheckedAsItIsWhenOpened) {
   test::TempDir dir;
   const fs::path file = dir / "libfdi_linear.so";
-  const std::string intact = test::ReadText(kIntact);
-  WriteLibrary(file, intact);
+  CopyIntact(file);
   const PluginLoader loader({dir.path().string()}, false);
   bool listed = false;
   for (const auto& listing : loader.List()) {
@@ -232,7 +255,7 @@ TEST(DamagedLibrary, ALibraryReplacedAfterListingIsCheckedAsItIsWhenOpened) {
   }
   ASSERT_TRUE(listed);
   // Replaced the way an install does it: a new file renamed over the old one.
-  WriteLibrary(dir / "new", intact.substr(0, intact.size() / 2));
+  CopyIntact(dir / "new", fs::file_size(kIntact) / 2);
   fs::rename(dir / "new", file);
   EXPECT_EXIT(OpenInChild(loader, "linear"), ExitedWithCode(0),
               AllOf(HasSubstr("Plugin library '" + file.string() + "' is damaged"),
@@ -277,13 +300,12 @@ TEST(DamagedLibrary, ListShowsEveryGoodPluginAndWhyEachBrokenOneCannotBeUsed) {
   for (const auto& entry : fs::directory_iterator(FDI_SHIPPED_PLUGIN_DIR)) {
     const std::string file = entry.path().filename().string();
     if (!file.starts_with("libfdi_") || !file.ends_with(".so")) continue;
-    std::string bytes = test::ReadText(entry.path());
+    fs::copy_file(entry.path(), dir / file);
     if (file == "libfdi_linear.so") {
-      bytes.resize(bytes.size() / 2);
+      fs::resize_file(dir / file, fs::file_size(dir / file) / 2);
     } else {
       good.push_back(file.substr(7, file.size() - 10));
     }
-    WriteLibrary(dir / file, bytes);
   }
   ASSERT_GE(good.size(), 5u);
   WriteLibrary(dir / "libfdi_notes.so", "not a library\n");
