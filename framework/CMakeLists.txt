@@ -19,6 +19,7 @@ add_library(fdi_core SHARED
   src/params.cpp
   src/plugin_abi.cpp
   src/stage.cpp
+  src/text.cpp
 )
 add_library(fdi::core ALIAS fdi_core)
 # detail::TanhAll has an AVX-512 clone, and AVX-512 has FMA: without this, GCC would fuse some of
@@ -85,6 +86,7 @@ if(FDI_BUILD_TESTS)
     test/metrics_test.cpp
     test/network_view_test.cpp
     test/params_test.cpp
+    test/text_test.cpp
   )
   target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)
   target_include_directories(fdi_framework_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
