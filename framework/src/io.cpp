@@ -1,6 +1,7 @@
 #include "fdi/io.hpp"
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -15,10 +16,12 @@
 #include <mutex>
 #include <sstream>
 #include <system_error>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "fdi/error.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -245,16 +248,37 @@ void WriteFileAtomically(const fs::path& file, std::string_view content) {
   }
 }
 
-std::string ReadTextFile(const fs::path& file) {
+std::string ReadTextFile(const fs::path& file, std::uint64_t max_bytes) {
   std::error_code ec;
   if (fs::is_directory(file, ec))
     throw DataError("'" + file.string() + "' is a folder, not a file.");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw DataError("Cannot open '" + file.string() + "': " + Errno() + ".");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw DataError("Cannot read '" + file.string() + "': " + Errno() + ".");
-  return text.str();
+  std::FILE* in = std::fopen(file.c_str(), "rb");
+  if (in == nullptr) throw DataError("Cannot open '" + file.string() + "': " + Errno() + ".");
+  const auto too_large = [&] {
+    std::fclose(in);
+    return DataError("'" + file.string() + "' is larger than " + ByteSize(max_bytes) +
+                     ", the most fdi reads of such a file.");
+  };
+  std::string text;
+  // A regular file tells its size up front; a FIFO or a device does not, so the size is also
+  // checked at every read.
+  struct stat info {};
+  if (::fstat(::fileno(in), &info) == 0 && S_ISREG(info.st_mode)) {
+    if (static_cast<std::uint64_t>(info.st_size) > max_bytes) throw too_large();
+    text.reserve(static_cast<std::size_t>(info.st_size));
+  }
+  std::vector<char> buffer(std::size_t{1} << 16);
+  while (true) {
+    const std::size_t got = std::fread(buffer.data(), 1, buffer.size(), in);
+    if (got > max_bytes - text.size()) throw too_large();
+    text.append(buffer.data(), got);
+    if (got < buffer.size()) break;
+  }
+  const bool failed = std::ferror(in) != 0;
+  const std::string why = Errno();
+  std::fclose(in);
+  if (failed) throw DataError("Cannot read '" + file.string() + "': " + why + ".");
+  return text;
 }
 
 }  // namespace fdi

@@ -1,6 +1,11 @@
 #include "fdi/io.hpp"
 #include "fdi/run_folder.hpp"
 
+#include <fcntl.h>
+#include <pthread.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -8,9 +13,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "fdi/error.hpp"
@@ -20,6 +27,7 @@ namespace fdi {
 namespace {
 
 namespace fs = std::filesystem;
+using ::fdi::test::ErrorOf;
 using ::fdi::test::ReadText;
 using ::fdi::test::TempDir;
 using ::fdi::test::WriteText;
@@ -147,6 +155,74 @@ TEST(Io, ReadTextFileOfFolderThrowsDataError) {
     return;
   }
   ADD_FAILURE() << "ReadTextFile of a folder returned '" << text << "' instead of throwing";
+}
+
+TEST(Io, ReadTextFileReadsUpToItsLimitAndRefusesMore) {
+  TempDir dir;
+  WriteText(dir / "at.txt", std::string(1000, 'a'));
+  EXPECT_EQ(ReadTextFile(dir / "at.txt", 1000).size(), 1000u);
+  WriteText(dir / "over.txt", std::string(1001, 'a'));
+  try {
+    ReadTextFile(dir / "over.txt", 1000);
+    FAIL() << "expected a DataError";
+  } catch (const DataError& e) {
+    EXPECT_EQ(std::string(e.what()), "'" + (dir / "over.txt").string() +
+                                         "' is larger than 1000 bytes, the most fdi reads of "
+                                         "such a file.");
+  }
+}
+
+TEST(Io, ReadTextFileStopsAtItsLimitOnAnEndlessDevice) {
+  const std::string message = ErrorOf([] { ReadTextFile("/dev/zero", 1 << 20); });
+  EXPECT_EQ(message, "'/dev/zero' is larger than 1 MiB, the most fdi reads of such a file.");
+}
+
+// Writes `bytes` bytes into the FIFO `file` from a thread, until the reader has closed it.
+class FifoWriter {
+ public:
+  FifoWriter(const fs::path& file, std::size_t bytes)
+      : thread_([file, bytes] {
+          // The reader may close early: a write then fails with EPIPE instead of killing the
+          // test with SIGPIPE.
+          sigset_t pipe;
+          sigemptyset(&pipe);
+          sigaddset(&pipe, SIGPIPE);
+          pthread_sigmask(SIG_BLOCK, &pipe, nullptr);
+          const int fd = ::open(file.c_str(), O_WRONLY);
+          if (fd < 0) return;
+          const std::string chunk(4096, 'x');
+          for (std::size_t sent = 0; sent < bytes;) {
+            const ssize_t n = ::write(fd, chunk.data(), std::min(chunk.size(), bytes - sent));
+            if (n <= 0) break;
+            sent += static_cast<std::size_t>(n);
+          }
+          ::close(fd);
+        }) {}
+  ~FifoWriter() { thread_.join(); }
+
+ private:
+  std::thread thread_;
+};
+
+TEST(Io, ReadTextFileReadsAFifoAndStopsAtItsLimit) {
+  TempDir dir;
+  const fs::path fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  {
+    FifoWriter writer(fifo, 10000);
+    EXPECT_EQ(ReadTextFile(fifo, 10000), std::string(10000, 'x'));
+  }
+  {
+    FifoWriter writer(fifo, std::size_t{4} << 20);
+    EXPECT_EQ(ErrorOf([&] { ReadTextFile(fifo, 1 << 20); }),
+              "'" + fifo.string() + "' is larger than 1 MiB, the most fdi reads of such a file.");
+  }
+}
+
+TEST(Io, ReadTextFileReadsSixteenMebibytesByDefault) {
+  TempDir dir;
+  WriteText(dir / "big.txt", std::string(kMaxTextFileBytes + 1, 'a'));
+  EXPECT_THAT(ErrorOf([&] { ReadTextFile(dir / "big.txt"); }), HasSubstr("larger than 16 MiB"));
 }
 
 // ---- RunFolder -------------------------------------------------------------------------------

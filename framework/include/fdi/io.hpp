@@ -14,8 +14,14 @@ namespace fdi {
 /// renamed over the target. Throws RunError naming the file.
 FDI_EXPORT void WriteFileAtomically(const std::filesystem::path& file, std::string_view content);
 
-/// Reads a whole (small) text file; throws DataError naming it.
-FDI_EXPORT std::string ReadTextFile(const std::filesystem::path& file);
+/// The most ReadTextFile reads unless told otherwise.
+inline constexpr std::uint64_t kMaxTextFileBytes = std::uint64_t{16} << 20;
+
+/// Reads a whole text file of at most `max_bytes` bytes; throws DataError naming it when it
+/// cannot be read or holds more. The size is checked while reading, so an endless input (a FIFO,
+/// /dev/zero) stops at the limit too.
+FDI_EXPORT std::string ReadTextFile(const std::filesystem::path& file,
+                                    std::uint64_t max_bytes = kMaxTextFileBytes);
 
 /// `target.fdi-TAG.PID`: a name beside `target` that only this process uses, for what is written
 /// before it is renamed into place (TAG: partial, tmp, old). It is registered as a Temporary by
