@@ -4,6 +4,7 @@
 
 #include "fdi/error.hpp"
 #include "fdi/params.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -33,7 +34,7 @@ bool ValidName(std::string_view name) {
 ChannelRef ChannelRef::Parse(std::string_view text, std::string_view context) {
   const std::string t = parse::Trim(text);
   const auto bad = [&](const std::string& why) {
-    return ConfigError(std::string(context) + ": channel '" + t + "' " + why +
+    return ConfigError(std::string(context) + ": channel " + Quote(t) + " " + why +
                        " (write a name such as U_m, or a delayed tap such as U_m[-25]).");
   };
   const auto open = t.find('[');

@@ -8,6 +8,7 @@
 
 #include "fdi/error.hpp"
 #include "fdi/io.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -39,9 +40,9 @@ std::string StripComment(std::string_view line) {
 Config Config::FromFile(const fs::path& file) {
   std::string text;
   try {
-    text = ReadTextFile(file);
-  } catch (const DataError&) {
-    throw ConfigError("Cannot read the config file '" + file.string() + "'.");
+    text = ReadTextFile(file, kMaxFileBytes);
+  } catch (const DataError& e) {
+    throw ConfigError("Cannot read the config file '" + file.string() + "': " + e.what());
   }
   const fs::path dir = fs::absolute(file).parent_path();
   Config config = FromText(text, file.string(), dir);
@@ -67,25 +68,42 @@ struct ScannedText {
 ScannedText ScanLines(std::string_view text, const std::string& name) {
   ScannedText scan;
   std::string section;
-  std::istringstream in{std::string(text)};
+  std::istringstream in{std::string(StripBom(text))};
   std::string raw;
   int number = 0;
+  std::size_t keys = 0;
+  std::map<std::string, std::size_t> section_keys;
   while (std::getline(in, raw)) {
     scan.normalized += raw + "\n";
     ++number;
-    const std::string line = StripComment(raw);
     const std::string where = name + ":" + std::to_string(number);
+    std::string_view content = raw;
+    if (content.ends_with('\r')) content.remove_suffix(1);
+    if (content.size() > Config::kMaxLineBytes) {
+      throw ConfigError(where + ": the line is longer than " + ByteSize(Config::kMaxLineBytes) +
+                        ", the longest line a config may have.");
+    }
+    if (const std::string problem = LineProblem(content); !problem.empty()) {
+      throw ConfigError(where + ": the line " + problem + ".");
+    }
+    const std::string line = StripComment(raw);
     if (line.empty()) continue;
     if (line.front() == '[') {
-      if (line.back() != ']') throw ConfigError(where + ": '" + line + "' is missing its ']'.");
+      if (line.back() != ']')
+        throw ConfigError(where + ": " + Quote(line) + " is missing its ']'.");
       section = parse::Trim(std::string_view(line).substr(1, line.size() - 2));
       if (!ValidSectionName(section)) {
-        throw ConfigError(where + ": '" + section +
-                          "' is not a valid section name (letters, digits, '_', '-' and '.').");
+        throw ConfigError(where + ": " + Quote(section) +
+                          " is not a valid section name (letters, digits, '_', '-' and '.').");
       }
       scan.normalized.resize(scan.normalized.size() - raw.size() - 1);
       scan.normalized += "[" + section + "]\n";
       if (!scan.section_lines.contains(section)) {
+        if (scan.section_order.size() == Config::kMaxSections) {
+          throw ConfigError(where + ": [" + section + "] is a section beyond the " +
+                            std::to_string(Config::kMaxSections) +
+                            " a config may have; split the config.");
+        }
         scan.section_lines[section] = number;
         scan.section_order.push_back(section);
       }
@@ -93,15 +111,25 @@ ScannedText ScanLines(std::string_view text, const std::string& name) {
     }
     const auto eq = line.find('=');
     if (eq == std::string::npos) {
-      throw ConfigError(where + ": '" + line +
-                        "' is neither a [section] nor a 'key = value' line.");
+      throw ConfigError(where + ": " + Quote(line) +
+                        " is neither a [section] nor a 'key = value' line.");
     }
     const std::string key = parse::Trim(std::string_view(line).substr(0, eq));
     if (!ValidKey(key)) {
-      throw ConfigError(where + ": '" + key + "' is not a valid key (letters, digits, '_', '-').");
+      throw ConfigError(where + ": " + Quote(key) +
+                        " is not a valid key (letters, digits, '_', '-').");
     }
     if (section.empty()) {
       throw ConfigError(where + ": key '" + key + "' stands before any [section].");
+    }
+    if (++section_keys[section] > Config::kMaxKeysPerSection) {
+      throw ConfigError(where + ": [" + section + "] has more than " +
+                        std::to_string(Config::kMaxKeysPerSection) +
+                        " keys, the most a section may have.");
+    }
+    if (++keys > Config::kMaxKeys) {
+      throw ConfigError(where + ": the config has more than " + std::to_string(Config::kMaxKeys) +
+                        " keys, the most a config file may have.");
     }
     scan.key_lines[section + "." + key].push_back(number);
   }
@@ -183,10 +211,10 @@ void Config::Include(int depth) {
   const fs::path file = (include->base_dir / fs::path(include->value)).lexically_normal();
   std::string text;
   try {
-    text = ReadTextFile(file);
-  } catch (const DataError&) {
+    text = ReadTextFile(file, kMaxFileBytes);
+  } catch (const DataError& e) {
     throw ConfigError(include->origin + ": [config] include = '" + include->value +
-                      "': cannot read '" + file.string() + "'.");
+                      "': cannot read '" + file.string() + "': " + e.what());
   }
   Config base = FromText(text, file.string(), file.parent_path(), depth + 1);
   files_.push_back(file);
@@ -229,17 +257,34 @@ void Config::Reindex() {
 Config::Config(std::string name, fs::path base_dir)
     : name_(std::move(name)), base_dir_(std::move(base_dir)) {}
 
+namespace {
+
+// A value given in code or on the command line keeps the rules of a value in an INI line, so the
+// resolved config saved with a run reads back.
+void CheckValue(std::string_view value, const std::string& origin) {
+  if (value.size() > Config::kMaxLineBytes) {
+    throw ConfigError(origin + ": the value is longer than " + ByteSize(Config::kMaxLineBytes) +
+                      ", the longest line a config may have.");
+  }
+  if (const std::string problem = LineProblem(value); !problem.empty()) {
+    throw ConfigError(origin + ": the value " + problem + ".");
+  }
+}
+
+}  // namespace
+
 Config& Config::Add(std::string_view section, std::string_view key, std::string_view value) {
   const std::string name(section);
-  const std::string origin = name_ + ":" + name + "." + std::string(key);
+  const std::string origin = name_ + ":" + Printable(name) + "." + Printable(key);
   if (!ValidSectionName(name)) {
-    throw ConfigError(origin + ": '" + name +
-                      "' is not a valid section name (letters, digits, '_', '-' and '.').");
+    throw ConfigError(origin + ": " + Quote(name) +
+                      " is not a valid section name (letters, digits, '_', '-' and '.').");
   }
   if (!ValidKey(std::string(key))) {
-    throw ConfigError(origin + ": '" + std::string(key) +
-                      "' is not a valid key (letters, digits, '_', '-').");
+    throw ConfigError(origin + ": " + Quote(key) +
+                      " is not a valid key (letters, digits, '_', '-').");
   }
+  CheckValue(value, origin);
   if (value.find('#') != std::string_view::npos) {
     throw ConfigError(origin + ": a value cannot hold '#', which starts a comment in an INI file.");
   }
@@ -251,7 +296,8 @@ Config& Config::Add(std::string_view section, std::string_view key, std::string_
 void Config::Override(std::string_view assignment) {
   const std::string text(assignment);
   const auto eq = text.find('=');
-  const std::string origin = "--set " + text;
+  const std::string origin = "--set " + Printable(text);
+  CheckValue(text, origin);
   if (eq == std::string::npos) {
     throw ConfigError(origin + ": expected section.key=value, for example --set run.seed=3.");
   }
@@ -259,8 +305,8 @@ void Config::Override(std::string_view assignment) {
   const auto dot = full.rfind('.');
   if (dot == std::string::npos || !ValidSectionName(full.substr(0, dot)) ||
       !ValidKey(full.substr(dot + 1))) {
-    throw ConfigError(origin + ": '" + full +
-                      "' is not section.key (for example model.speed.hidden).");
+    throw ConfigError(origin + ": " + Quote(full) +
+                      " is not section.key (for example model.speed.hidden).");
   }
   const std::string key = full.substr(dot + 1);
   if (text.find('#', eq) != std::string::npos) {
@@ -335,8 +381,8 @@ Params Resolve(const Config& config, std::string_view section, const ParamSchema
       }
       const std::string problem = spec->Check(entry.value);
       if (!problem.empty()) {
-        throw ConfigError(entry.origin + ": " + who + " key '" + entry.key + "' = '" + entry.value +
-                          "' is not valid: expected " + problem + ".");
+        throw ConfigError(entry.origin + ": " + who + " key '" + entry.key +
+                          "' = " + Quote(entry.value) + " is not valid: expected " + problem + ".");
       }
       std::string value = entry.value;
       if (spec->type() == ParamType::kPath) {

@@ -25,6 +25,7 @@ using ::fdi::test::WriteText;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using namespace std::string_literals;
 
 Config Parse(const std::string& text) {
   return Config::FromText(text, "chain.ini", "/base/dir");
@@ -179,6 +180,119 @@ TEST(Config, SectionHeaderWithSpacesInsideBracketsNamesTheTrimmedSection) {
   ASSERT_EQ(c.sections().size(), 1u);
   EXPECT_EQ(c.Value("model.a", "k"), "1");
   EXPECT_EQ(c.Find("model.a")->entries[0].origin, "x.ini:2");
+}
+
+// ---- FromText: text rules and limits ----------------------------------------------------------
+
+TEST(Config, FromTextRefusesLinesThatAreNotUtf8TextNamingFileLineAndByte) {
+  struct Case {
+    std::string text;
+    std::string message;
+  };
+  const Case cases[] = {
+      {"[a]\nk = 1\0 2\n"s, "chain.ini:2: the line holds a NUL byte (\\x00) at column 6."},
+      {"[a]\rk = 1\r\n",
+       "chain.ini:1: the line holds a carriage return (\\r) at column 4 that does not end the "
+       "line (lines end in LF or CR LF)."},
+      {"[a]\nk = \x1b[31mred\n",
+       "chain.ini:2: the line holds the control character \\x1b at "
+       "column 5."},
+      {"[a]\nk = 1\x7f\n", "chain.ini:2: the line holds the control character \\x7f at column 6."},
+      {"[a]\nfile = caf\xe9.csv\n",
+       "chain.ini:2: the line is not valid UTF-8 at column 11 (byte \\xe9)."},
+      {"# caf\xe9\n[a]\n", "chain.ini:1: the line is not valid UTF-8 at column 6 (byte \\xe9)."},
+      {"[a]\n\xEF\xBB\xBFk = 1\n",
+       "chain.ini:2: '\\uFEFFk' is not a valid key (letters, digits, '_', '-')."},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(ConfigErrorOf([&] { Parse(c.text); }), c.message) << c.message;
+  }
+}
+
+TEST(Config, FromTextAcceptsAByteOrderMarkTabsAndUtf8Values) {
+  const Config c = Parse("\xEF\xBB\xBF[a]\nk =\tcaf\xC3\xA9\t# \xE2\x82\xAC\n");
+  EXPECT_EQ(c.Value("a", "k"), "caf\xC3\xA9");
+  EXPECT_EQ(c.Find("a")->origin, "chain.ini:1");
+}
+
+TEST(Config, FromTextRefusesALineLongerThanItsLimit) {
+  const std::string at = "[a]\nk = " + std::string(Config::kMaxLineBytes - 4, 'x') + "\n";
+  EXPECT_EQ(Parse(at).Value("a", "k").size(), Config::kMaxLineBytes - 4);
+  const std::string over = "[a]\nk = " + std::string(Config::kMaxLineBytes - 3, 'x') + "\r\n";
+  EXPECT_EQ(ConfigErrorOf([&] { Parse(over); }),
+            "chain.ini:2: the line is longer than 64 KiB, the longest line a config may have.");
+}
+
+TEST(Config, FromTextRefusesMoreSectionsThanItsLimit) {
+  std::string text;
+  for (std::size_t i = 0; i < Config::kMaxSections; ++i) text += "[s" + std::to_string(i) + "]\n";
+  EXPECT_EQ(Parse(text + "[s0]\n").sections().size(), Config::kMaxSections);
+  EXPECT_EQ(ConfigErrorOf([&] { Parse(text + "[one.more]\n"); }),
+            "chain.ini:1001: [one.more] is a section beyond the 1000 a config may have; split the "
+            "config.");
+}
+
+TEST(Config, FromTextRefusesMoreKeysInASectionThanItsLimit) {
+  std::string text = "[a]\n";
+  for (std::size_t i = 0; i < Config::kMaxKeysPerSection; ++i) text += "k = 1\n";
+  EXPECT_EQ(Parse(text + "[b]\nk = 1\n").Find("a")->entries.size(), Config::kMaxKeysPerSection);
+  EXPECT_EQ(ConfigErrorOf([&] { Parse(text + "[b]\n[a]\nk = 1\n"); }),
+            "chain.ini:10004: [a] has more than 10000 keys, the most a section may have.");
+}
+
+TEST(Config, FromTextRefusesMoreKeysThanItsLimit) {
+  std::string text;
+  for (std::size_t s = 0; s < Config::kMaxKeys / Config::kMaxKeysPerSection; ++s) {
+    text += "[s" + std::to_string(s) + "]\n";
+    for (std::size_t i = 0; i < Config::kMaxKeysPerSection; ++i) text += "k=1\n";
+  }
+  const std::string message = ConfigErrorOf([&] { Parse(text + "[last]\nk = 1\n"); });
+  EXPECT_EQ(message,
+            "chain.ini:100012: the config has more than 100000 keys, the most a config "
+            "file may have.");
+}
+
+TEST(Config, FromFileAndIncludeRefuseAFileLargerThanTheLimit) {
+  TempDir dir;
+  std::string text = "[a]\n";
+  while (text.size() <= Config::kMaxFileBytes) text += "# " + std::string(1000, 'x') + "\n";
+  WriteText(dir / "big.ini", text);
+  const std::string big = (dir / "big.ini").string();
+  EXPECT_EQ(ConfigErrorOf([&] { Config::FromFile(dir / "big.ini"); }),
+            "Cannot read the config file '" + big + "': '" + big +
+                "' is larger than 16 MiB, the most fdi reads of such a file.");
+  WriteText(dir / "top.ini", "[config]\ninclude = big.ini\n");
+  EXPECT_THAT(ConfigErrorOf([&] { Config::FromFile(dir / "top.ini"); }),
+              HasSubstr("top.ini:2: [config] include = 'big.ini': cannot read '" + big + "': '" +
+                        big + "' is larger than 16 MiB"));
+}
+
+TEST(Config, OverrideAndAddRefuseWhatAnIniLineCouldNotHold) {
+  Config c = Parse("[run]\n");
+  EXPECT_EQ(ConfigErrorOf([&] { c.Override("run.seed=1\0"s); }),
+            "--set run.seed=1\\x00: the value holds a NUL byte (\\x00) at column 11.");
+  EXPECT_EQ(ConfigErrorOf([&] { c.Override("run.seed=1\n2"); }),
+            "--set run.seed=1\\n2: the value holds the control character \\n at column 11.");
+  EXPECT_EQ(ConfigErrorOf([&] {
+              c.Override("run.seed=" + std::string(Config::kMaxLineBytes, '1'));
+            }).substr(0, 40),
+            "--set run.seed=" + std::string(25, '1'));
+  EXPECT_THAT(
+      ConfigErrorOf([&] { c.Override("run.seed=" + std::string(Config::kMaxLineBytes, '1')); }),
+      HasSubstr("...: the value is longer than 64 KiB, the longest line a config may have."));
+  Config code("code", "/b");
+  EXPECT_EQ(ConfigErrorOf([&] { code.Add("run", "seed", "\t1\x01"); }),
+            "code:run.seed: the value holds the control character \\x01 at column 3.");
+  EXPECT_EQ(ConfigErrorOf([&] { code.Add("r\x01n", "seed", "1"); }),
+            "code:r\\x01n.seed: 'r\\x01n' is not a valid section name (letters, digits, '_', '-' "
+            "and '.').");
+}
+
+TEST(Config, ResolveShowsALongBadValueCut) {
+  const Config c = Parse("[m]\nresidual = r\nwindow = " + std::string(1000, '9') + "x\n");
+  const std::string m = ConfigErrorOf([&] { Resolve(c, "m", ModelSchema(), "p"); });
+  EXPECT_EQ(m, "chain.ini:3: [m] (plugin p) key 'window' = '" + std::string(200, '9') +
+                   "...' is not valid: expected an integer >= 0.");
 }
 
 // ---- FromFile -------------------------------------------------------------------------------

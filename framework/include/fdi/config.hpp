@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -36,13 +38,23 @@ struct ConfigSection {
 /// Relative paths keep the folder of the file they are written in.
 class FDI_EXPORT Config {
  public:
+  /// Limits of a config file (docs/input-formats.md): its size, a line (a `--set` value too), its
+  /// sections, a section's keys and all its keys. An include nests at most 16 deep.
+  static constexpr std::uint64_t kMaxFileBytes = std::uint64_t{16} << 20;
+  static constexpr std::size_t kMaxLineBytes = std::size_t{64} << 10;
+  static constexpr std::size_t kMaxSections = 1000;
+  static constexpr std::size_t kMaxKeysPerSection = 10000;
+  static constexpr std::size_t kMaxKeys = 100000;
+
   Config() = default;
   /// An empty config, to be written in code with Add: `name` stands for it in messages, and
   /// relative paths in its values are taken from `base_dir`.
   Config(std::string name, std::filesystem::path base_dir);
 
   /// Reads a file; a line that is neither `[section]`, `key = value`, blank nor a `#` comment, a
-  /// key outside any section, or a malformed section name is a ConfigError naming file and line.
+  /// key outside any section, a malformed section name, a line that is not UTF-8 text without
+  /// control characters (a tab is fine; a leading byte order mark is skipped), or a limit passed
+  /// is a ConfigError naming file and line.
   static Config FromFile(const std::filesystem::path& file);
   static Config FromText(std::string_view text, const std::string& name,
                          const std::filesystem::path& base_dir);
