@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "fdi/error.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -46,16 +47,8 @@ bool IsBlank(std::string_view line) {
   return true;
 }
 
-std::string Quote(std::string_view text) {
-  std::string quoted = "'";
-  if (text.size() > kMaxQuotedChars) {
-    quoted.append(text.substr(0, kMaxQuotedChars));
-    quoted += "...";
-  } else {
-    quoted.append(text);
-  }
-  quoted += '\'';
-  return quoted;
+std::string Quoted(std::string_view text) {
+  return Quote(text, kMaxQuotedChars);
 }
 
 enum class ParseResult { kOk, kNotANumber, kNotFinite };
@@ -85,7 +78,8 @@ ParseResult ParseDouble(std::string_view text, double& value) {
 
 // --- CsvReader --------------------------------------------------------------------------------
 
-CsvReader::CsvReader(std::filesystem::path file) : file_(std::move(file)) {
+CsvReader::CsvReader(std::filesystem::path file, std::size_t max_line_bytes, std::string limit_key)
+    : file_(std::move(file)), max_line_bytes_(max_line_bytes), limit_key_(std::move(limit_key)) {
   stream_ = std::fopen(file_.c_str(), "rb");
   if (stream_ == nullptr) {
     const int error = errno;
@@ -106,9 +100,13 @@ CsvReader::CsvReader(std::filesystem::path file) : file_(std::move(file)) {
                       ":1: the file is empty; expected a header row of column names");
     }
     // A UTF-8 byte order mark, as some spreadsheet programs write.
-    if (line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);
+    line = StripBom(line);
+    const std::string at = file_.string() + ":" + std::to_string(line_) + ": ";
+    if (const std::string problem = LineProblem(line); !problem.empty()) {
+      throw DataError(at + "the header " + problem);
+    }
 
-    const std::string where = file_.string() + ":" + std::to_string(line_) + ": header column ";
+    const std::string where = at + "header column ";
     std::unordered_map<std::string_view, std::size_t> seen;
     std::size_t start = 0;
     while (true) {
@@ -117,10 +115,22 @@ CsvReader::CsvReader(std::filesystem::path file) : file_(std::move(file)) {
       const std::string_view name = Trim(line.substr(start, stop - start));
       const std::size_t column = header_.size() + 1;
       if (name.empty()) throw DataError(where + std::to_string(column) + " has an empty name");
+      if (name.find('\t') != std::string_view::npos) {
+        throw DataError(where + std::to_string(column) + " " + Quoted(name) +
+                        " holds a tab; columns are separated by commas");
+      }
+      if (name.find('"') != std::string_view::npos) {
+        throw DataError(where + std::to_string(column) + " " + Quoted(name) +
+                        " holds a '\"'; names are written without quotes");
+      }
+      if (column > kMaxColumns) {
+        throw DataError(at + "the header has more than " + std::to_string(kMaxColumns) +
+                        " columns, the most a CSV file may have");
+      }
       header_.emplace_back(name);
       const auto [it, inserted] = seen.emplace(name, column);
       if (!inserted) {
-        throw DataError(where + std::to_string(column) + " " + Quote(name) +
+        throw DataError(where + std::to_string(column) + " " + Quoted(name) +
                         " repeats the name of column " + std::to_string(it->second));
       }
       if (comma == std::string_view::npos) break;
@@ -159,6 +169,14 @@ int CsvReader::RequireColumn(std::string_view name, std::string_view needed_by) 
   throw DataError(message);
 }
 
+void CsvReader::LineTooLong() const {
+  std::string message = file_.string() + ":" + std::to_string(line_ + 1) +
+                        ": the line is longer than " + ByteSize(max_line_bytes_);
+  message += limit_key_.empty() ? ", the longest line fdi reads of a CSV file"
+                                : "; raise " + limit_key_ + " to read longer lines";
+  throw DataError(message);
+}
+
 bool CsvReader::ReadLine(std::string_view& line) {
   // `carry_` holds a line that crosses the end of the buffer; the view returned last time may
   // point into it, and is dead now.
@@ -171,6 +189,8 @@ bool CsvReader::ReadLine(std::string_view& line) {
       if (newline != nullptr) {
         const std::size_t length =
             static_cast<std::size_t>(static_cast<const char*>(newline) - start);
+        // One byte more for the carriage return of a CR LF line end.
+        if (carry_.size() + length > max_line_bytes_ + 1) LineTooLong();
         begin_ += length + 1;
         if (carry_.empty()) {
           line = std::string_view(start, length);
@@ -180,6 +200,7 @@ bool CsvReader::ReadLine(std::string_view& line) {
         }
         break;
       }
+      if (carry_.size() + available > max_line_bytes_ + 1) LineTooLong();
       carry_.append(start, available);
       begin_ = end_;
     }
@@ -200,6 +221,7 @@ bool CsvReader::ReadLine(std::string_view& line) {
     }
   }
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  if (line.size() > max_line_bytes_) LineTooLong();
   ++line_;
   return true;
 }
@@ -239,15 +261,15 @@ bool CsvReader::Next(std::span<double> values) {
     const std::string_view text(first, static_cast<std::size_t>(last - first));
     auto where = [&] {
       return file_.string() + ":" + std::to_string(line_) + ": column " + std::to_string(k + 1) +
-             " (" + Quote(header_[k]) + ")";
+             " (" + Quoted(header_[k]) + ")";
     };
     if (text.empty()) throw DataError(where() + " is empty");
     switch (ParseDouble(text, values[k])) {
       case ParseResult::kOk: break;
       case ParseResult::kNotANumber:
-        throw DataError(where() + ": " + Quote(text) + " is not a number");
+        throw DataError(where() + ": " + Quoted(text) + " is not a number");
       case ParseResult::kNotFinite:
-        throw DataError(where() + ": value " + Quote(text) + " is not finite");
+        throw DataError(where() + ": value " + Quoted(text) + " is not finite");
     }
     ++k;
     if (comma == nullptr) break;
@@ -264,7 +286,7 @@ CsvWriter::CsvWriter(std::filesystem::path file, const std::vector<std::string>&
   for (std::size_t i = 0; i < header.size(); ++i) {
     if (header[i].find_first_of(",\r\n") != std::string::npos) {
       throw RunError("cannot write '" + file_.string() + "': column " + std::to_string(i + 1) +
-                     " name " + Quote(header[i]) + " contains a comma or a line break");
+                     " name " + Quoted(header[i]) + " contains a comma or a line break");
     }
   }
   stream_ = std::fopen(file_.c_str(), "wb");

@@ -22,6 +22,7 @@ namespace {
 using ::fdi::test::ReadText;
 using ::fdi::test::TempDir;
 using ::testing::HasSubstr;
+using namespace std::string_literals;
 
 constexpr std::size_t kBufferSize = std::size_t{1} << 20;  // CsvReader's buffer.
 
@@ -195,7 +196,7 @@ TEST(CsvReader, ReadsCrlfSplitAcrossBufferBoundary) {
 TEST(CsvReader, ReadsHeaderLongerThanBuffer) {
   TempDir dir;
   const auto path = dir / "in.csv";
-  constexpr int kColumns = 200000;
+  constexpr int kColumns = CsvReader::kMaxColumns;
   std::string content;
   for (int i = 0; i < kColumns; ++i) content += (i > 0 ? ",c" : "c") + std::to_string(i);
   ASSERT_GT(content.size(), kBufferSize);
@@ -204,7 +205,7 @@ TEST(CsvReader, ReadsHeaderLongerThanBuffer) {
   content += '\n';
   WriteFile(path, content);
 
-  CsvReader reader(path);
+  CsvReader reader(path, 4 * kBufferSize);
   ASSERT_EQ(reader.header().size(), static_cast<std::size_t>(kColumns));
   EXPECT_EQ(reader.header().front(), "c0");
   EXPECT_EQ(reader.header().back(), "c199999");
@@ -220,7 +221,7 @@ TEST(CsvReader, ReadsRowPaddedLongerThanBuffer) {
   const auto path = dir / "in.csv";
   const std::string padding(3 * kBufferSize, ' ');
   WriteFile(path, "a,b\n1," + padding + "2" + padding + "\n3,4\n");
-  CsvReader reader(path);
+  CsvReader reader(path, 8 * kBufferSize);
   std::vector<double> values(2);
   ASSERT_TRUE(reader.Next(values));
   EXPECT_EQ(values, (std::vector<double>{1, 2}));
@@ -345,6 +346,94 @@ TEST(CsvReader, ShortensLongTextInMessage) {
   const std::string message = RowError(dir, "1,2," + std::string(1000, 'z') + "\n");
   EXPECT_THAT(message, HasSubstr(":2: column 3 ('c'): '" + std::string(64, 'z') + "...'"));
   EXPECT_LT(message.size(), 200u);
+}
+
+TEST(CsvReader, RejectsAHeaderThatIsNotCommaSeparatedUtf8Text) {
+  struct Case {
+    std::string content;
+    std::string message;  // after "FILE:1: "
+  };
+  const Case cases[] = {
+      {"t,\0y\n1,2\n"s, "the header holds a NUL byte (\\x00) at column 3"},
+      {"t,y\r1,2\r3,4\r",
+       "the header holds a carriage return (\\r) at column 4 that does not end the line (lines "
+       "end in LF or CR LF)"},
+      {"t,\x1b[1my\n1,2\n", "the header holds the control character \\x1b at column 3"},
+      {"t,caf\xe9\n1,2\n", "the header is not valid UTF-8 at column 6 (byte \\xe9)"},
+      {"t\ty\n1\t2\n", "header column 1 't\\ty' holds a tab; columns are separated by commas"},
+      {"\"t\",\"y\"\n1,2\n", "header column 1 '\"t\"' holds a '\"'; names are written without "
+                             "quotes"},
+  };
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  for (const Case& c : cases) {
+    WriteFile(path, c.content);
+    EXPECT_EQ(ReadError(path), path.string() + ":1: " + c.message);
+  }
+  WriteFile(path, "t, caf\xC3\xA9 \t\n1,2\n");
+  EXPECT_EQ(CsvReader(path).header(), (std::vector<std::string>{"t", "caf\xC3\xA9"}));
+}
+
+TEST(CsvReader, ShowsControlBytesOfAFieldEscaped) {
+  TempDir dir;
+  EXPECT_EQ(RowError(dir, "1,\0,3\n"s),
+            (dir / "in.csv").string() + ":2: column 2 ('b'): '\\x00' is not a number");
+  EXPECT_EQ(RowError(dir, "1,2\r3,4\n"),
+            (dir / "in.csv").string() + ":2: column 2 ('b'): '2\\r3' is not a number");
+}
+
+TEST(CsvReader, RejectsALineLongerThanItsLimit) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  // 100 bytes and a CR LF line end are within a limit of 100.
+  const std::string row = "1," + std::string(97, ' ') + "2";
+  WriteFile(path, "a,b\r\n" + row + "\r\n");
+  CsvReader reader(path, 100);
+  std::vector<double> values(2);
+  EXPECT_TRUE(reader.Next(values));
+  WriteFile(path, "a,b\n" + row + " \n");
+  EXPECT_EQ(fdi::test::ErrorOf([&] {
+              CsvReader over(path, 100);
+              over.Next(values);
+            }),
+            path.string() + ":2: the line is longer than 100 bytes, the longest line fdi reads "
+                            "of a CSV file");
+  WriteFile(path, "a," + std::string(200, 'b') + "\n");
+  EXPECT_EQ(fdi::test::ErrorOf([&] { CsvReader over(path, 100, "[plant] max_line_bytes"); }),
+            path.string() + ":1: the line is longer than 100 bytes; raise [plant] max_line_bytes "
+                            "to read longer lines");
+  // The last line, without a line end.
+  WriteFile(path, "a,b\n" + row + " ");
+  EXPECT_THAT(fdi::test::ErrorOf([&] {
+                CsvReader over(path, 100);
+                over.Next(values);
+              }),
+              HasSubstr(":2: the line is longer than 100 bytes"));
+}
+
+TEST(CsvReader, RefusesAnEndlessLineWhileReadingIt) {
+  // /dev/zero is one line that never ends: the reader stops once it is longer than 1 MiB.
+  EXPECT_EQ(ReadError("/dev/zero"),
+            "/dev/zero:1: the line is longer than 1 MiB, the longest line fdi reads of a CSV file");
+  // A line of 3 MiB in a file, read across the buffer.
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  WriteFile(path, "a,b\n1,2\n" + std::string(3 * kBufferSize, '9') + "\n");
+  EXPECT_EQ(ReadError(path), path.string() +
+                                 ":3: the line is longer than 1 MiB, the longest line fdi reads "
+                                 "of a CSV file");
+}
+
+TEST(CsvReader, RejectsMoreColumnsThanItsLimit) {
+  // ReadsHeaderLongerThanBuffer reads kMaxColumns columns.
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  std::string header = "c0";
+  for (std::size_t i = 1; i <= CsvReader::kMaxColumns; ++i) header += ",c" + std::to_string(i);
+  WriteFile(path, header + "\n");
+  EXPECT_EQ(fdi::test::ErrorOf([&] { CsvReader over(path, 4 * kBufferSize); }),
+            path.string() + ":1: the header has more than 200000 columns, the most a CSV file "
+                            "may have");
 }
 
 TEST(CsvReader, ColumnFindsIndexOrMinusOne) {

@@ -16,10 +16,19 @@ namespace fdi {
 /// Streams a numeric CSV file: a header row of channel names, then one row of numbers per sample,
 /// comma separated. Reads through a fixed buffer, so memory does not grow with the file.
 /// Every problem is a DataError naming the file, the line and the column (number and name):
-/// a bad or non-finite number, an empty field, a ragged row, a duplicate or empty header name.
+/// a bad or non-finite number, an empty field, a ragged row, a duplicate or empty header name, a
+/// header that is not UTF-8 text or holds a tab or a quote inside a name, more than kMaxColumns
+/// columns, a line longer than `max_line_bytes` (refused while it is read, so a file of one
+/// endless line does not fill the memory).
 class FDI_EXPORT CsvReader {
  public:
-  explicit CsvReader(std::filesystem::path file);
+  static constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+  static constexpr std::size_t kMaxColumns = 200000;
+
+  /// `limit_key` names the key that sets `max_line_bytes` ("[plant] max_line_bytes"), for the
+  /// message of a longer line; empty when the limit is fixed.
+  explicit CsvReader(std::filesystem::path file, std::size_t max_line_bytes = kMaxLineBytes,
+                     std::string limit_key = "");
   ~CsvReader();
   CsvReader(const CsvReader&) = delete;
   CsvReader& operator=(const CsvReader&) = delete;
@@ -39,7 +48,11 @@ class FDI_EXPORT CsvReader {
  private:
   bool ReadLine(std::string_view& line);
 
+  [[noreturn]] void LineTooLong() const;
+
   std::filesystem::path file_;
+  std::size_t max_line_bytes_;
+  std::string limit_key_;
   std::FILE* stream_ = nullptr;
   std::vector<char> buffer_;
   std::size_t begin_ = 0;
