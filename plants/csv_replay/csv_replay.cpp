@@ -4,14 +4,16 @@
 // (default `t`) gives the start time and, unless `sample_period` is set, the sample period (its
 // first step); every step must keep the period (a gap or a jitter beyond 1e-6 of the period is an
 // error naming the line). Without a time column, `sample_period` must be given. Columns named
-// `fault_<name>` are ground-truth fault flags (optional); every other column is a measured channel.
-// The file is streamed: memory does not grow with its length.
+// `fault_<name>` are ground-truth fault flags (optional), each value 0 or 1; every other column is
+// a measured channel. The file is streamed: memory does not grow with its length, and a line
+// longer than `max_line_bytes` is an error.
 
 #include <cmath>
 #include <optional>
 
 #include "fdi/csv.hpp"
 #include "fdi/plugin.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi::plugins {
 
@@ -28,10 +30,18 @@ class CsvReplay final : public Plant {
         .Min(1e-9);
     s.Add("channels", ParamType::kList, "", "",
           "Columns to replay (default: all but the time column)");
+    s.Add("max_line_bytes", static_cast<int>(CsvReader::kMaxLineBytes), "bytes",
+          "The longest line of the file (a longer one is an error)")
+        .Min(64)
+        .Max(1 << 30);
   }
 
-  explicit CsvReplay(const Params& p) : Plant(p), file_(p.GetPath("file")) {
-    CsvReader reader(file_);
+  explicit CsvReplay(const Params& p)
+      : Plant(p),
+        file_(p.GetPath("file")),
+        max_line_bytes_(static_cast<std::size_t>(p.GetInt("max_line_bytes"))),
+        limit_key_("[" + section() + "] max_line_bytes") {
+    CsvReader reader(file_, max_line_bytes_, limit_key_);
     time_column_ = reader.Column(p.GetString("time_column"));
     std::vector<std::string> wanted = p.GetList("channels");
     if (wanted.empty()) {
@@ -42,6 +52,7 @@ class CsvReplay final : public Plant {
     for (const auto& name : wanted) {
       columns_.push_back(reader.RequireColumn(name, "[" + section() + "] channels"));
       const bool flag = name.starts_with(kFaultFlagPrefix);
+      if (flag) flags_.push_back(columns_.size() - 1);
       DeclareOutput(name, flag ? ChannelKind::kFaultFlag : ChannelKind::kMeasured);
     }
     row_.resize(reader.header().size());
@@ -108,7 +119,7 @@ class CsvReplay final : public Plant {
 
   void DoStart(std::uint64_t /*seed*/) override {
     reader_.reset();
-    reader_.emplace(file_);
+    reader_.emplace(file_, max_line_bytes_, limit_key_);
     k_ = 0;
   }
 
@@ -122,6 +133,15 @@ class CsvReplay final : public Plant {
     for (std::size_t i = 0; i < columns_.size(); ++i) {
       out[i] = row_[static_cast<std::size_t>(columns_[i])];
     }
+    for (const std::size_t i : flags_) {
+      if (out[i] != 0.0 && out[i] != 1.0) {
+        const auto column = static_cast<std::size_t>(columns_[i]);
+        throw DataError(file_.string() + ":" + std::to_string(reader_->line()) + ": column " +
+                        std::to_string(column + 1) + " (" + Quote(reader_->header()[column]) +
+                        ") holds " + parse::Format(out[i]) +
+                        "; a fault flag is 0 (no fault) or 1 (the fault is present).");
+      }
+    }
     ++k_;
     return true;
   }
@@ -130,8 +150,11 @@ class CsvReplay final : public Plant {
   double DoStartTime() const override { return start_time_; }
 
   std::filesystem::path file_;
+  std::size_t max_line_bytes_;
+  std::string limit_key_;
   int time_column_ = -1;
   std::vector<int> columns_;
+  std::vector<std::size_t> flags_;  // the places in columns_ of fault flags
   std::vector<double> row_;
   double start_time_ = 0.0;
   double period_ = 0.0;

@@ -282,5 +282,37 @@ TEST(CsvReplay, LongRecordingWithEpochTimestampsIsAccepted) {
   EXPECT_EQ(replayed, static_cast<std::size_t>(rows));
 }
 
+TEST(CsvReplay, FaultFlagsOtherThanZeroOrOneAreADataErrorNamingTheLine) {
+  struct Case {
+    std::string value;
+    std::string shown;
+  };
+  const Case cases[] = {{"0.5", "0.5"}, {"2", "2"}, {"-1", "-1"}, {"1e-300", "1e-300"}};
+  for (const Case& c : cases) {
+    TempDir dir;
+    const auto plant = MakePlant(dir, "t,a,fault_x\n0,1,0\n1,2,1\n2,3," + c.value + "\n");
+    EXPECT_EQ(ErrorOf([&] { Replay(*plant); }),
+              (dir / "data.csv").string() + ":4: column 3 ('fault_x') holds " + c.shown +
+                  "; a fault flag is 0 (no fault) or 1 (the fault is present).");
+  }
+}
+
+TEST(CsvReplay, ALineLongerThanMaxLineBytesIsADataErrorNamingTheKey) {
+  TempDir dir;
+  const std::string csv = "t,a\n0,1\n1,2\n2," + std::string(100, '0') + "3\n";
+  const auto plant = MakePlant(dir, csv, "max_line_bytes = 100\n");
+  EXPECT_EQ(ErrorOf([&] { Replay(*plant); }),
+            (dir / "data.csv").string() +
+                ":4: the line is longer than 100 bytes; raise [plant] max_line_bytes to read "
+                "longer lines");
+  EXPECT_EQ(Replay(*MakePlant(dir, csv, "max_line_bytes = 103\n")).back().back(), 3.0);
+  // 1 MiB by default.
+  const std::string message = ErrorOf(
+      [&] { MakePlant(dir, "t,a\n0,1\n1," + std::string(std::size_t{1} << 20, '0') + "\n"); });
+  EXPECT_THAT(message, HasSubstr((dir / "data.csv").string() +
+                                 ":3: the line is longer than 1 MiB; raise [plant] "
+                                 "max_line_bytes to read longer lines"));
+}
+
 }  // namespace
 }  // namespace fdi
