@@ -361,8 +361,9 @@ TEST(CsvReader, RejectsAHeaderThatIsNotCommaSeparatedUtf8Text) {
       {"t,\x1b[1my\n1,2\n", "the header holds the control character \\x1b at column 3"},
       {"t,caf\xe9\n1,2\n", "the header is not valid UTF-8 at column 6 (byte \\xe9)"},
       {"t\ty\n1\t2\n", "header column 1 't\\ty' holds a tab; columns are separated by commas"},
-      {"\"t\",\"y\"\n1,2\n", "header column 1 '\"t\"' holds a '\"'; names are written without "
-                             "quotes"},
+      {"\"t\",\"y\"\n1,2\n",
+       "header column 1 '\"t\"' holds a '\"'; names are written without "
+       "quotes"},
   };
   TempDir dir;
   const auto path = dir / "in.csv";
@@ -396,12 +397,14 @@ TEST(CsvReader, RejectsALineLongerThanItsLimit) {
               CsvReader over(path, 100);
               over.Next(values);
             }),
-            path.string() + ":2: the line is longer than 100 bytes, the longest line fdi reads "
-                            "of a CSV file");
+            path.string() +
+                ":2: the line is longer than 100 bytes, the longest line fdi reads "
+                "of a CSV file");
   WriteFile(path, "a," + std::string(200, 'b') + "\n");
   EXPECT_EQ(fdi::test::ErrorOf([&] { CsvReader over(path, 100, "[plant] max_line_bytes"); }),
-            path.string() + ":1: the line is longer than 100 bytes; raise [plant] max_line_bytes "
-                            "to read longer lines");
+            path.string() +
+                ":1: the line is longer than 100 bytes; raise [plant] max_line_bytes "
+                "to read longer lines");
   // The last line, without a line end.
   WriteFile(path, "a,b\n" + row + " ");
   EXPECT_THAT(fdi::test::ErrorOf([&] {
@@ -432,8 +435,9 @@ TEST(CsvReader, RejectsMoreColumnsThanItsLimit) {
   for (std::size_t i = 1; i <= CsvReader::kMaxColumns; ++i) header += ",c" + std::to_string(i);
   WriteFile(path, header + "\n");
   EXPECT_EQ(fdi::test::ErrorOf([&] { CsvReader over(path, 4 * kBufferSize); }),
-            path.string() + ":1: the header has more than 200000 columns, the most a CSV file "
-                            "may have");
+            path.string() +
+                ":1: the header has more than 200000 columns, the most a CSV file "
+                "may have");
 }
 
 TEST(CsvReader, ColumnFindsIndexOrMinusOne) {
