@@ -1,12 +1,14 @@
 #include "scenario.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <sstream>
 
 #include "fdi/error.hpp"
 #include "fdi/params.hpp"
+#include "fdi/text.hpp"
 #include "random.hpp"
 
 namespace fdi::ship {
@@ -84,7 +86,7 @@ struct Line {
 double Number(const Line& line, const std::string& key, double min, double max) {
   const auto v = parse::Double(line.value);
   if (!v || *v < min || *v > max) {
-    Fail(line.where, "scenario key '" + key + "' = '" + line.value + "' is not a number in [" +
+    Fail(line.where, "scenario key '" + key + "' = " + Quote(line.value) + " is not a number in [" +
                          parse::Format(min) + ", " + parse::Format(max) + "].");
   }
   return *v;
@@ -95,8 +97,8 @@ std::pair<double, double> Pair(const Line& line, const std::string& key, double 
   const auto a = words.size() == 2 ? parse::Double(words[0]) : std::nullopt;
   const auto b = words.size() == 2 ? parse::Double(words[1]) : std::nullopt;
   if (!a || !b || *a > *b || *a < min) {
-    Fail(line.where, "scenario key '" + key + "' = '" + line.value +
-                         "' is not two numbers 'lo hi' with " + parse::Format(min) +
+    Fail(line.where, "scenario key '" + key + "' = " + Quote(line.value) +
+                         " is not two numbers 'lo hi' with " + parse::Format(min) +
                          " <= lo <= hi.");
   }
   return {*a, *b};
@@ -109,6 +111,10 @@ Profile Steps(const Line& line, const std::string& key) {
     p.random = true;
     return p;
   }
+  if (parse::Trim(line.value).ends_with(',')) {
+    Fail(line.where, "scenario key '" + key + "' = " + Quote(line.value) +
+                         " ends in ','; write the steps 'time:value' separated by commas.");
+  }
   std::stringstream items(line.value);
   std::string item;
   double last = -1.0;
@@ -119,13 +125,13 @@ Profile Steps(const Line& line, const std::string& key) {
     const auto v =
         colon == std::string::npos ? std::nullopt : parse::Double(text.substr(colon + 1));
     if (!t || !v) {
-      Fail(line.where, "scenario key '" + key + "': '" + text +
-                           "' is not a step 'time:value' (write " + key +
+      Fail(line.where, "scenario key '" + key + "': " + Quote(text) +
+                           " is not a step 'time:value' (write " + key +
                            " = 600:0.9, 1500:0.6, or " + key + " = random).");
     }
     if (*t < 0.0 || *t <= last) {
-      Fail(line.where, "scenario key '" + key + "': step times must increase from 0 on; '" + text +
-                           "' does not.");
+      Fail(line.where, "scenario key '" + key + "': step times must increase from 0 on; " +
+                           Quote(text) + " does not.");
     }
     last = *t;
     p.steps.push_back({*t, *v});
@@ -161,7 +167,7 @@ FaultSpec Fault(const Line& line, double duration) {
   FaultSpec f;
   f.origin = line.where;
   const auto usage = [&](const std::string& why) {
-    Fail(line.where, "fault = '" + line.value + "': " + why +
+    Fail(line.where, "fault = " + Quote(line.value) + ": " + why +
                          " (write fault = NAME START DURATION [SIZE] [key=value ...]; START, "
                          "DURATION and SIZE may be ranges lo..hi, drawn per run).");
   };
@@ -170,10 +176,12 @@ FaultSpec Fault(const Line& line, double duration) {
                          const auto& valid) {
     const auto read = ReadField(word);
     if (!read || !valid(read->value)) {
-      usage(std::string(label) + " '" + word + "' is not " + what + " or a range 'lo..hi' of them");
+      usage(std::string(label) + " " + Quote(word) + " is not " + what +
+            " or a range 'lo..hi' of them");
     }
     if (read->range && read->range->lo > read->range->hi) {
-      usage(std::string(label) + " '" + word + "' is a range with lo > hi; write it as 'lo..hi'");
+      usage(std::string(label) + " " + Quote(word) +
+            " is a range with lo > hi; write it as 'lo..hi'");
     }
     return *read;
   };
@@ -185,16 +193,22 @@ FaultSpec Fault(const Line& line, double duration) {
   if (it == known.end()) {
     std::string names;
     for (const auto& k : known) names += " " + k.first;
-    usage("unknown fault '" + f.name + "'; the faults are:" + names);
+    usage("unknown fault " + Quote(f.name) + "; the faults are:" + names);
   }
   f.size = it->second;
   const Field start = field("START", words[1], "a time >= 0", [](double v) { return v >= 0.0; });
   const Field length = field("DURATION", words[2], "a time > 0", [](double v) { return v > 0.0; });
   // A start drawn at or after the end of the run would leave that run without its fault.
   if (start.range && start.range->hi >= duration) {
-    usage("START '" + words[1] + "' reaches the end of the scenario (duration " +
+    usage("START " + Quote(words[1]) + " reaches the end of the scenario (duration " +
           parse::Format(duration) + " s), so a run drawing a start from there on would have no " +
           "fault; keep hi below the duration");
+  }
+  // A fault that starts at or after the end never happens: the run would miss it silently.
+  if (!start.range && start.value >= duration) {
+    usage("START " + Quote(words[1]) + " is at or after the end of the scenario (duration " +
+          parse::Format(duration) + " s), so the fault would never start; keep START below the " +
+          "duration");
   }
   f.start = start.value;
   f.start_range = start.range;
@@ -207,11 +221,16 @@ FaultSpec Fault(const Line& line, double duration) {
     f.size_range = size.range;
     ++i;
   }
+  std::vector<std::string> keys;
   for (; i < words.size(); ++i) {
     const auto eq = words[i].find('=');
-    if (eq == std::string::npos) usage("'" + words[i] + "' is not key=value");
+    if (eq == std::string::npos) usage(Quote(words[i]) + " is not key=value");
     const std::string key = words[i].substr(0, eq);
     const std::string value = words[i].substr(eq + 1);
+    if (std::find(keys.begin(), keys.end(), key) != keys.end()) {
+      usage("'" + key + "' is given twice");
+    }
+    keys.push_back(key);
     if (key == "kind" && f.name == "shaft_speed_low") {
       if (value != "offset" && value != "loss") usage("kind must be offset or loss");
       f.kind = value;
@@ -223,7 +242,7 @@ FaultSpec Fault(const Line& line, double duration) {
       if (value != "random") usage("sign must be random (the size's sign drawn per run)");
       f.random_sign = true;
     } else {
-      usage("fault " + f.name + " takes no key '" + key + "' (it takes " +
+      usage("fault " + f.name + " takes no key " + Quote(key) + " (it takes " +
             (f.name == "shaft_speed_low" ? "kind=offset|loss and "
              : f.name == "pitch_leak"    ? "rise=SECONDS and "
                                          : "") +
@@ -238,24 +257,32 @@ FaultSpec Fault(const Line& line, double duration) {
 Scenario ParseScenario(std::string_view text, const std::string& name) {
   std::map<std::string, Line> lines;
   std::vector<Line> faults;
-  std::istringstream in{std::string(text)};
+  std::istringstream in{std::string(StripBom(text))};
   std::string raw;
   int number = 0;
   bool in_other_section = false;
   while (std::getline(in, raw)) {
     ++number;
     const std::string where = name + ":" + std::to_string(number);
+    if (raw.ends_with('\r')) raw.pop_back();
+    if (raw.size() > kMaxScenarioLineBytes) {
+      Fail(where, "the line is longer than " + ByteSize(kMaxScenarioLineBytes) +
+                      ", the longest line a scenario may have.");
+    }
+    if (const std::string problem = LineProblem(raw); !problem.empty()) {
+      Fail(where, "the line " + problem + ".");
+    }
     const std::string line = parse::Trim(std::string_view(raw).substr(0, raw.find('#')));
     if (line.empty()) continue;
     if (line.front() == '[') {
       const std::string section = parse::Trim(std::string_view(line).substr(1, line.size() - 2));
-      if (line.back() != ']') Fail(where, "'" + line + "' is missing its ']'.");
+      if (line.back() != ']') Fail(where, Quote(line) + " is missing its ']'.");
       in_other_section = section != "scenario";
       continue;
     }
     if (in_other_section) continue;  // a chain config may hold the scenario in [scenario]
     const auto eq = line.find('=');
-    if (eq == std::string::npos) Fail(where, "'" + line + "' is not a 'key = value' line.");
+    if (eq == std::string::npos) Fail(where, Quote(line) + " is not a 'key = value' line.");
     const std::string key = parse::Trim(std::string_view(line).substr(0, eq));
     Line entry{parse::Trim(std::string_view(line).substr(eq + 1)), where};
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) {
@@ -268,12 +295,16 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
           best = k;
         }
       }
-      Fail(where, "unknown scenario key '" + key + "'" +
+      Fail(where, "unknown scenario key " + Quote(key) +
                       (distance * 3 <= std::max(key.size(), best.size()) + 1
                            ? "; did you mean '" + best + "'?"
                            : "."));
     }
     if (key == "fault") {
+      if (faults.size() == kMaxFaultLines) {
+        Fail(where, "a fault = line beyond the " + std::to_string(kMaxFaultLines) +
+                        " a scenario may have.");
+      }
       faults.push_back(entry);
       continue;
     }
@@ -290,18 +321,27 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
   s.duration = Number(lines["duration"], "duration", 1e-9, 1e12);
   if (has("sample_period"))
     s.sample_period = Number(lines["sample_period"], "sample_period", 1e-9, 1e6);
+  // A run has round(duration / sample_period) samples: at least one, and a count that fits.
+  const double samples = s.duration / s.sample_period;
+  if (samples < 1.0 || samples > kMaxSamples) {
+    Fail(lines["duration"].where, "scenario key 'duration' = " + Quote(lines["duration"].value) +
+                                      " makes " + parse::Format(samples) +
+                                      " samples of sample_period " +
+                                      parse::Format(s.sample_period) + " s; a run has from 1 to " +
+                                      parse::Format(kMaxSamples) + " samples.");
+  }
   if (has("seed")) {
     const auto seed = parse::Int(lines["seed"].value);
     if (!seed || *seed < 0)
       Fail(lines["seed"].where,
-           "scenario key 'seed' = '" + lines["seed"].value + "' is not an integer >= 0.");
+           "scenario key 'seed' = " + Quote(lines["seed"].value) + " is not an integer >= 0.");
     s.seed = static_cast<std::uint64_t>(*seed);
   }
   if (has("mode")) {
     const std::string mode = lines["mode"].value;
     if (mode != "combinator" && mode != "separate") {
       Fail(lines["mode"].where,
-           "scenario key 'mode' = '" + mode + "' is not combinator or separate.");
+           "scenario key 'mode' = " + Quote(mode) + " is not combinator or separate.");
     }
     s.separate = mode == "separate";
   }
@@ -324,6 +364,13 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
     if (!has(key)) return p;
     p = Steps(lines[key], key);
     for (const auto& step : p.steps) {
+      // A step at or after the end is never reached.
+      if (step.t >= s.duration) {
+        Fail(lines[key].where, "scenario key '" + std::string(key) + "': the step at " +
+                                   parse::Format(step.t) +
+                                   " s is at or after the end of the scenario (duration " +
+                                   parse::Format(s.duration) + " s), so it is never reached.");
+      }
       if (step.value < min_level || step.value > max_level) {
         Fail(lines[key].where, "scenario key '" + std::string(key) + "': value " +
                                    parse::Format(step.value) + " is outside [" +
@@ -342,6 +389,16 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
                                       parse::Format(max_level) + ".");
       }
       std::tie(p.dwell_min, p.dwell_max) = Pair(lines[dwell], dwell, 1e-9);
+      // Draw holds every level of a run at once: bound how many there can be.
+      if (s.duration / p.dwell_min > kMaxLevels) {
+        Fail(lines[dwell].where,
+             "scenario key '" + std::string(dwell) + "' = " + Quote(lines[dwell].value) +
+                 ": dwells from " + parse::Format(p.dwell_min) + " s over the duration " +
+                 parse::Format(s.duration) + " s make up to " +
+                 parse::Format(std::floor(s.duration / p.dwell_min)) + " levels, more than the " +
+                 std::to_string(static_cast<std::int64_t>(kMaxLevels)) +
+                 " a random staircase may have; raise the shortest dwell.");
+      }
     }
     return p;
   };
@@ -385,12 +442,12 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
     const Line& line = lines["faults_per_run"];
     const auto n = parse::Int(line.value);
     if (s.faults.empty()) {
-      Fail(line.where, "scenario key 'faults_per_run' = '" + line.value +
-                           "' draws from the scenario's fault = lines, and it has none.");
+      Fail(line.where, "scenario key 'faults_per_run' = " + Quote(line.value) +
+                           " draws from the scenario's fault = lines, and it has none.");
     }
     if (!n || *n < 1 || static_cast<std::size_t>(*n) > s.faults.size()) {
-      Fail(line.where, "scenario key 'faults_per_run' = '" + line.value +
-                           "' is not an integer in [1, " + std::to_string(s.faults.size()) +
+      Fail(line.where, "scenario key 'faults_per_run' = " + Quote(line.value) +
+                           " is not an integer in [1, " + std::to_string(s.faults.size()) +
                            "] (the scenario has " + std::to_string(s.faults.size()) +
                            " fault = lines).");
     }

@@ -70,10 +70,20 @@ struct Scenario {
   std::vector<FaultSpec> FaultsOfRun(std::uint64_t run_seed) const;
 };
 
+/// Limits of a scenario file (docs/input-formats.md): its size, a line, its fault = lines, the
+/// samples of a run (duration / sample_period) and the levels of a random staircase (duration
+/// over the shortest dwell).
+inline constexpr std::uint64_t kMaxScenarioBytes = std::uint64_t{16} << 20;
+inline constexpr std::size_t kMaxScenarioLineBytes = std::size_t{64} << 10;
+inline constexpr std::size_t kMaxFaultLines = 10000;
+inline constexpr double kMaxSamples = 1e12;
+inline constexpr double kMaxLevels = 1e6;
+
 /// The faults a scenario may name, with their default sizes.
 const std::vector<std::pair<std::string, double>>& KnownFaults();
 
-/// Parses a scenario: top-level `key = value` lines or a `[scenario]` section; `#` comments.
+/// Parses a scenario: top-level `key = value` lines or a `[scenario]` section; `#` comments;
+/// UTF-8 text without control characters but the tab (a leading byte order mark is skipped).
 /// Errors are fdi::ConfigError naming `name:line`, the key and the value.
 Scenario ParseScenario(std::string_view text, const std::string& name);
 

@@ -25,6 +25,7 @@ namespace {
 using ::fdi::test::ConfigErrorOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using namespace std::string_literals;
 
 std::string ErrorOfScenario(const std::string& text) {
   return ConfigErrorOf([&] { ParseScenario(text, "s.ini"); });
@@ -790,6 +791,104 @@ TEST(Scenario, FaultsPerRunOutsideTheFaultLinesIsRefused) {
   EXPECT_THAT(none, HasSubstr("s.ini:2: scenario key 'faults_per_run' = '1' draws from the "
                               "scenario's fault = lines, and it has none"));
   EXPECT_EQ(*ParseScenario(two + "faults_per_run = 2\n", "s.ini").faults_per_run, 2u);
+}
+
+// ---- The rules of the text, the limits, and what would otherwise be dropped silently. ----
+
+TEST(Scenario, EachRuleOfAScenarioIsAnErrorNamingFileLineAndValue) {
+  struct Case {
+    std::string text;  // after "duration = 3600\ninitial_lever = 0.5\n"
+    std::string message;
+  };
+  const Case cases[] = {
+      {"fault = engine_gain 3600 300\n",
+       "s.ini:3: fault = 'engine_gain 3600 300': START '3600' is at or after the end of the "
+       "scenario (duration 3600 s), so the fault would never start; keep START below the "
+       "duration (write fault = NAME START DURATION [SIZE] [key=value ...]; START, DURATION and "
+       "SIZE may be ranges lo..hi, drawn per run)."},
+      {"fault = engine_gain 1e4 300 -0.2\n",
+       "s.ini:3: fault = 'engine_gain 1e4 300 -0.2': START '1e4' is at or after the end of the "
+       "scenario (duration 3600 s), so the fault would never start; keep START below the "
+       "duration (write fault = NAME START DURATION [SIZE] [key=value ...]; START, DURATION and "
+       "SIZE may be ranges lo..hi, drawn per run)."},
+      {"lever = 600:0.9, 3600:0.6\n",
+       "s.ini:3: scenario key 'lever': the step at 3600 s is at or after the end of the scenario "
+       "(duration 3600 s), so it is never reached."},
+      {"lever = 600:0.9, 1500:0.6,\n",
+       "s.ini:3: scenario key 'lever' = '600:0.9, 1500:0.6,' ends in ','; write the steps "
+       "'time:value' separated by commas."},
+      {"fault = shaft_speed_low 10 20 kind=loss kind=offset\n",
+       "s.ini:3: fault = 'shaft_speed_low 10 20 kind=loss kind=offset': 'kind' is given twice "
+       "(write fault = NAME START DURATION [SIZE] [key=value ...]; START, DURATION and SIZE may "
+       "be ranges lo..hi, drawn per run)."},
+      {"fault = pitch_sensor 10 20 sign=random sign=random\n",
+       "s.ini:3: fault = 'pitch_sensor 10 20 sign=random sign=random': 'sign' is given twice "
+       "(write fault = NAME START DURATION [SIZE] [key=value ...]; START, DURATION and SIZE may "
+       "be ranges lo..hi, drawn per run)."},
+      {"seed = 1\0 2\n"s, "s.ini:3: the line holds a NUL byte (\\x00) at column 9."},
+      {"seed = 1\r2\n",
+       "s.ini:3: the line holds a carriage return (\\r) at column 9 that does "
+       "not end the line (lines end in LF or CR LF)."},
+      {"seed = \x1b[2J\n", "s.ini:3: the line holds the control character \\x1b at column 8."},
+      {"# \xff\n", "s.ini:3: the line is not valid UTF-8 at column 3 (byte \\xff)."},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(ErrorOfScenario("duration = 3600\ninitial_lever = 0.5\n" + c.text), c.message)
+        << c.message;
+  }
+}
+
+TEST(Scenario, DurationMustMakeAtLeastOneSampleAndNotTooMany) {
+  EXPECT_EQ(ErrorOfScenario("duration = 0.4\ninitial_lever = 0.5\n"),
+            "s.ini:1: scenario key 'duration' = '0.4' makes 0.4 samples of sample_period 1 s; a "
+            "run has from 1 to 1e+12 samples.");
+  EXPECT_EQ(ErrorOfScenario("duration = 1e12\nsample_period = 1e-3\ninitial_lever = 0.5\n"),
+            "s.ini:1: scenario key 'duration' = '1e12' makes 1e+15 samples of sample_period "
+            "0.001 s; a run has from 1 to 1e+12 samples.");
+  EXPECT_EQ(ParseScenario("duration = 1\ninitial_lever = 0.5\n", "s.ini").duration, 1.0);
+}
+
+TEST(Scenario, RandomStaircaseOfTooManyLevelsIsRefused) {
+  EXPECT_EQ(ErrorOfScenario("duration = 1e7\ninitial_lever = 0.5\nlever = random\n"
+                            "lever_levels = 0.3 0.9\nlever_dwell = 1 20\n"),
+            "s.ini:5: scenario key 'lever_dwell' = '1 20': dwells from 1 s over the duration "
+            "1e+07 s make up to 1e+07 levels, more than the 1000000 a random staircase may have; "
+            "raise the shortest dwell.");
+  EXPECT_NO_THROW(
+      ParseScenario("duration = 1e7\ninitial_lever = 0.5\nlever = random\n"
+                    "lever_levels = 0.3 0.9\nlever_dwell = 10 20\n",
+                    "s.ini"));
+}
+
+TEST(Scenario, AByteOrderMarkAndCrLfLineEndsAreRead) {
+  const Scenario s = ParseScenario(
+      "\xEF\xBB\xBF"
+      "duration = 100\r\ninitial_lever = 0.5\r\nfault = engine_gain 10 20\r\n",
+      "s.ini");
+  EXPECT_EQ(s.duration, 100.0);
+  ASSERT_EQ(s.faults.size(), 1u);
+  EXPECT_EQ(s.faults[0].origin, "s.ini:3");
+}
+
+TEST(Scenario, ALineLongerThanItsLimitIsRefused) {
+  const std::string at = "# " + std::string(kMaxScenarioLineBytes - 2, 'x') + "\r\n";
+  EXPECT_NO_THROW(ParseScenario("duration = 100\ninitial_lever = 0.5\n" + at, "s.ini"));
+  EXPECT_EQ(ErrorOfScenario("duration = 100\n# " + std::string(kMaxScenarioLineBytes, 'x') + "\n"),
+            "s.ini:2: the line is longer than 64 KiB, the longest line a scenario may have.");
+}
+
+TEST(Scenario, MoreFaultLinesThanItsLimitAreRefused) {
+  std::string text = "duration = 3600\ninitial_lever = 0.5\n";
+  for (std::size_t i = 0; i < kMaxFaultLines; ++i) text += "fault = engine_gain 10 20\n";
+  EXPECT_EQ(ParseScenario(text, "s.ini").faults.size(), kMaxFaultLines);
+  EXPECT_EQ(ErrorOfScenario(text + "fault = engine_gain 10 20\n"),
+            "s.ini:10003: a fault = line beyond the 10000 a scenario may have.");
+}
+
+TEST(Scenario, MessagesShowLongValuesCut) {
+  const std::string error = ErrorOfScenario("duration = " + std::string(1000, '9') + "x\n");
+  EXPECT_EQ(error, "s.ini:1: scenario key 'duration' = '" + std::string(200, '9') +
+                       "...' is not a number in [1e-09, 1e+12].");
 }
 
 }  // namespace

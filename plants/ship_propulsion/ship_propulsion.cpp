@@ -93,6 +93,9 @@ ship::PropellerTable ReadTable(const std::filesystem::path& file) {
 
 class ShipPropulsion final : public Plant {
  public:
+  // Controller ticks per sample: sample_period / controller_period.
+  static constexpr double kMaxTicks = 1e6;
+
   static void DeclareParams(ParamSchema& s) {
     s.Required("scenario", ParamType::kPath, "",
                "Scenario file (duration, sample_period, seed, mode, references, faults)");
@@ -143,8 +146,16 @@ class ShipPropulsion final : public Plant {
         noise_(params.GetBool("noise")),
         substeps_(static_cast<int>(params.GetInt("substeps"))) {
     const auto file = params.GetPath("scenario");
-    scenario_ = ship::ParseScenario(ReadTextFile(file), file.string());
-    ticks_ = static_cast<int>(std::lround(scenario_.sample_period / p_.controller_period));
+    scenario_ = ship::ParseScenario(ReadTextFile(file, ship::kMaxScenarioBytes), file.string());
+    const double ticks = scenario_.sample_period / p_.controller_period;
+    if (ticks > kMaxTicks) {
+      throw ConfigError(
+          file.string() + ": sample_period " + parse::Format(scenario_.sample_period) + " s is " +
+          parse::Format(ticks) + " controller periods of " + parse::Format(p_.controller_period) +
+          " s, more than the " + std::to_string(static_cast<std::int64_t>(kMaxTicks)) +
+          " a sample may have.");
+    }
+    ticks_ = static_cast<int>(std::lround(ticks));
     if (ticks_ < 1 || std::abs(ticks_ * p_.controller_period - scenario_.sample_period) >
                           1e-9 * scenario_.sample_period) {
       throw ConfigError(file.string() + ": sample_period " +

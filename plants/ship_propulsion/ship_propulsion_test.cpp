@@ -662,6 +662,26 @@ TEST(ShipPropulsion, SamplePeriodNotAMultipleOfTheControllerPeriodIsRefused) {
               HasSubstr("sample_period 0.25 s is not a multiple of the controller period 0.1 s"));
 }
 
+TEST(ShipPropulsion, MoreControllerTicksPerSampleThanTheLimitAreRefused) {
+  TempDir dir;
+  const std::string error = ConfigErrorOf([&] {
+    MakeShip(dir, "duration = 2e6\nsample_period = 1e6\ninitial_lever = 0.6\n",
+             "controller_period = 1e-6\n");
+  });
+  EXPECT_EQ(error, (dir / "s.ini").string() +
+                       ": sample_period 1e+06 s is 1e+12 controller periods of 1e-06 s, more than "
+                       "the 1000000 a sample may have.");
+}
+
+TEST(ShipPropulsion, AScenarioFileLargerThanItsLimitIsRefused) {
+  TempDir dir;
+  std::string big = "duration = 50\ninitial_lever = 0.6\n";
+  while (big.size() <= ship::kMaxScenarioBytes) big += "# " + std::string(1000, 'x') + "\n";
+  EXPECT_THAT(ErrorOf([&] { MakeShip(dir, big); }),
+              HasSubstr("'" + (dir / "s.ini").string() +
+                        "' is larger than 16 MiB, the most fdi reads of such a file."));
+}
+
 TEST(ShipPropulsion, ScenarioErrorsNameTheScenarioFileAndLine) {
   TempDir dir;
   const std::string error = ConfigErrorOf(
