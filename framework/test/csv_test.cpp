@@ -536,7 +536,9 @@ TEST(CsvWriter, WritesHeaderLongerThanBuffer) {
   TempDir dir;
   const auto path = dir / "out.csv";
   std::vector<std::string> header;
-  for (int i = 0; i < 200000; ++i) header.push_back("column" + std::to_string(i));
+  for (std::size_t i = 1; i < CsvReader::kMaxColumns; ++i) {
+    header.push_back("column" + std::to_string(i));
+  }
   header.push_back(std::string(2 * kBufferSize, 'n'));  // One name bigger than the buffer.
   std::vector<double> row(header.size(), 0.5);
   {
@@ -544,7 +546,7 @@ TEST(CsvWriter, WritesHeaderLongerThanBuffer) {
     writer.Write(row);
     writer.Close();
   }
-  CsvReader reader(path);
+  CsvReader reader(path, 8 * kBufferSize);
   EXPECT_EQ(reader.header(), header);
   std::vector<double> values(header.size());
   ASSERT_TRUE(reader.Next(values));
