@@ -15,6 +15,7 @@ add_library(fdi_core SHARED
   src/csv.cpp
   src/error.cpp
   src/io.cpp
+  src/json.cpp
   src/network_view.cpp
   src/params.cpp
   src/plugin_abi.cpp
@@ -83,6 +84,7 @@ if(FDI_BUILD_TESTS)
     test/csv_test.cpp
     test/decision_test.cpp
     test/io_test.cpp
+    test/json_test.cpp
     test/metrics_test.cpp
     test/network_view_test.cpp
     test/params_test.cpp

@@ -75,9 +75,9 @@ std::int64_t JsonInt(const json& value, const std::string& key, std::int64_t min
   std::int64_t v = 0;
   if (value.is_number_integer() && !value.is_number_unsigned()) {
     v = value.get<std::int64_t>();
-  } else if (value.is_number_unsigned() && value.get<std::uint64_t>() <=
-                                               static_cast<std::uint64_t>(
-                                                   std::numeric_limits<std::int64_t>::max())) {
+  } else if (value.is_number_unsigned() &&
+             value.get<std::uint64_t>() <=
+                 static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
     v = static_cast<std::int64_t>(value.get<std::uint64_t>());
   } else {
     Refuse(value, key, expected);
