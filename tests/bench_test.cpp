@@ -377,5 +377,78 @@ TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
               HasSubstr("two chains are named a@3"));
 }
 
+TEST(Bench, SeedListsRefuseASeedTwiceAndMoreThanTheLimit) {
+  struct Case {
+    std::string seeds;
+    std::string message;
+  };
+  std::string eleven_million;
+  for (int i = 0; i < 11; ++i) {
+    eleven_million += (i > 0 ? "," : "") + std::to_string(i * 1000000 + 1) + "-" +
+                      std::to_string((i + 1) * 1000000);
+  }
+  const Case cases[] = {
+      {"1-5,3", "--seeds: '3' repeats seed 3 of '1-5'; list each seed once."},
+      {"7, 7", "--seeds: '7' repeats seed 7 of '7'; list each seed once."},
+      {"10-20,1-10", "--seeds: '1-10' repeats seed 10 of '10-20'; list each seed once."},
+      {eleven_million,
+       "--seeds: '10000001-11000000' makes more than the 10000000 seeds a list may have."},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(test::ConfigErrorOf([&] { ParseSeeds(c.seeds, "--seeds"); }), c.message);
+  }
+  EXPECT_EQ(ParseSeeds("1-3,5", "--seeds"), (std::vector<std::uint64_t>{1, 2, 3, 5}));
+  // The largest seed ends its range.
+  EXPECT_EQ(ParseSeeds("9223372036854775806-9223372036854775807", "--seeds"),
+            (std::vector<std::uint64_t>{9223372036854775806u, 9223372036854775807u}));
+}
+
+TEST(Bench, CampaignLimitsAndNamesAreErrorsNamingTheSection) {
+  const std::string chain = "[chain.a]\nconfig = fixed.ini\n";
+  std::string files;
+  for (int i = 0; i < 11; ++i) files += "file = test.ini\n";
+  EXPECT_THAT(CampaignError("[scenarios]\n" + files + "seeds = 1-1000000\n" + chain),
+              HasSubstr("c.ini:1: [scenarios] makes 11000000 runs (11 scenarios times 1000000 "
+                        "seeds), with 0 of [generator] more than the 10000000 a campaign may "
+                        "have."));
+  std::string values;
+  for (std::size_t i = 0; i <= kMaxChains; ++i) values += " " + std::to_string(i);
+  EXPECT_THAT(CampaignError("[generator]\nscenario = test.ini\nruns = 1\n[chain.a]\n"
+                            "config = fixed.ini\nsweep = threshold.fixed.k\nvalues =" +
+                            values + "\n"),
+              HasSubstr("c.ini:4: [chain.a] values make more than the 10000 chains a campaign "
+                        "may have."));
+  EXPECT_THAT(CampaignError("[campaign]\nname = ../elsewhere\n[generator]\nscenario = test.ini\n"
+                            "runs = 1\n" +
+                            chain),
+              HasSubstr("c.ini:1: [campaign] name = '../elsewhere' cannot name the report folder "
+                        "and the shard files"));
+}
+
+TEST(Bench, ConfigsAndVariantsMakeDistinctlyNamedChains) {
+  test::TempDir dir;
+  WriteShipScenarios(dir.path());
+  for (const char* sub : {"a", "b"}) {
+    fs::create_directories(dir / sub);
+    test::WriteText(dir / sub / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
+  }
+  const std::string a = (dir / "a" / "fixed.ini").string();
+  const std::string b = (dir / "b" / "fixed.ini").string();
+  EXPECT_THAT(test::ConfigErrorOf([&] {
+                Campaign::FromConfigs({a, b}, {}, {1}, {});
+              }),
+              HasSubstr("two chains are named 'fixed'"));
+  EXPECT_THAT(
+      test::ConfigErrorOf([&] {
+        Campaign::FromConfigs({a}, {"k4:threshold.fixed.k=4", "k4:threshold.fixed.k=5"}, {1}, {});
+      }),
+      HasSubstr("two chains are named 'fixed/k4'"));
+  EXPECT_EQ(test::ConfigErrorOf(
+                [&] { Campaign::FromConfigs({a}, {"k/4:threshold.fixed.k=4"}, {1}, {}); }),
+            "--variant 'k/4:threshold.fixed.k=4': the name 'k/4' is not letters, digits, '_', "
+            "'-' and '.'.");
+  EXPECT_EQ(Campaign::FromConfigs({a}, {"k4:threshold.fixed.k=4"}, {1}, {}).chains.size(), 2u);
+}
+
 }  // namespace
 }  // namespace fdi

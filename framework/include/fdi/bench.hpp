@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -69,8 +70,23 @@ struct FDI_EXPORT Campaign {
 /// a chain config.
 FDI_EXPORT bool IsCampaignFile(const std::filesystem::path& file);
 
-/// Seeds: "1,2,5" or "1-10" or a mix. `what` names the key or option in the error.
+/// Seeds: "1,2,5" or "1-10" or a mix, each seed once, at most kMaxSeeds of them. `what` names the
+/// key or option in the error.
 FDI_EXPORT std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string& what);
+
+/// Limits of a campaign: its seeds, its runs (generated and listed), its chains (configs times
+/// variants, or sweep points), and the shards it is split into.
+inline constexpr std::size_t kMaxSeeds = 10000000;
+inline constexpr std::size_t kMaxRuns = 10000000;
+inline constexpr std::size_t kMaxChains = 10000;
+inline constexpr int kMaxShards = 100000;
+
+/// The most `fdi bench merge` reads of a shard file.
+inline constexpr std::uint64_t kMaxShardFileBytes = std::uint64_t{1} << 30;
+
+/// Whether `name` can name a campaign, which names its report folder and shard files: not empty,
+/// not beginning with '.', no '/' or '\', no control characters.
+FDI_EXPORT bool IsCampaignName(std::string_view name);
 
 struct BenchOptions {
   int threads = 0;  // 0: every core

@@ -11,6 +11,7 @@
 #include "bench_text.hpp"
 #include "fdi/bench.hpp"
 #include "fdi/error.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -114,6 +115,14 @@ std::vector<BenchRun> ReadRuns(const Config& config, const fs::path& file) {
   if (config.Find("scenarios") != nullptr) {
     const Params s = Resolve(config, "scenarios", Schema<DeclareScenariosParams>(), "", {});
     const auto seeds = ParseSeeds(s.GetString("seeds"), config.Origin("scenarios") + ": seeds");
+    const std::size_t files = s.Has("file") ? s.GetAll("file").size() : 1;
+    if (runs.size() + files * seeds.size() > kMaxRuns) {
+      throw ConfigError(config.Origin("scenarios") + ": [scenarios] makes " +
+                        std::to_string(files * seeds.size()) + " runs (" + std::to_string(files) +
+                        " scenarios times " + std::to_string(seeds.size()) + " seeds), with " +
+                        std::to_string(runs.size()) + " of [generator] more than the " +
+                        std::to_string(kMaxRuns) + " a campaign may have.");
+    }
     if (s.Has("file")) {
       for (const auto& f : s.GetAll("file")) {
         for (const auto seed : seeds) runs.push_back({fs::path(f), seed});
@@ -159,6 +168,10 @@ void ReadChain(const Config& config, const std::string& section,
   if (values.empty()) {
     throw ConfigError(config.Origin(section) + ": [" + section + "] values is empty.");
   }
+  if (chains.size() + values.size() > kMaxChains) {
+    throw ConfigError(config.Origin(section) + ": [" + section + "] values make more than the " +
+                      std::to_string(kMaxChains) + " chains a campaign may have.");
+  }
   for (const auto& v : values) {
     Config point = base;
     point.Override(key + "=" + v);
@@ -193,16 +206,29 @@ std::pair<std::string, std::vector<std::string>> ParseVariant(const std::string&
     }
   }
   if (colon == 0 || colon == std::string::npos || overrides.empty()) {
-    throw ConfigError("--variant '" + text +
-                      "': expected NAME:SECTION.KEY=VALUE[;SECTION.KEY=VALUE...].");
+    throw ConfigError("--variant " + Quote(text) +
+                      ": expected NAME:SECTION.KEY=VALUE[;SECTION.KEY=VALUE...].");
   }
-  return {text.substr(0, colon), std::move(overrides)};
+  const std::string name = text.substr(0, colon);
+  const bool plain = std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  });
+  if (!plain) {
+    throw ConfigError("--variant " + Quote(text) + ": the name " + Quote(name) +
+                      " is not letters, digits, '_', '-' and '.'.");
+  }
+  return {name, std::move(overrides)};
 }
 
 }  // namespace
 
 std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string& what) {
-  std::vector<std::uint64_t> seeds;
+  struct Item {
+    std::int64_t first, last;
+    std::string text;
+  };
+  std::vector<Item> items;
+  std::size_t count = 0;
   std::size_t begin = 0;
   while (begin <= text.size()) {
     const std::size_t end = std::min(text.find(',', begin), text.size());
@@ -211,12 +237,46 @@ std::vector<std::uint64_t> ParseSeeds(const std::string& text, const std::string
     const auto a = parse::Int(item.substr(0, dash));
     const auto b = dash == std::string::npos ? a : parse::Int(item.substr(dash + 1));
     if (!a || !b || *a < 0 || *b < *a || *b - *a > 1000000) {
-      throw ConfigError(what + ": '" + item + "' is not a seed or a range such as 1-10.");
+      throw ConfigError(what + ": " + Quote(item) + " is not a seed or a range such as 1-10.");
     }
-    for (auto s = *a; s <= *b; ++s) seeds.push_back(static_cast<std::uint64_t>(s));
+    count += static_cast<std::size_t>(*b - *a) + 1;
+    if (count > kMaxSeeds) {
+      throw ConfigError(what + ": " + Quote(item) + " makes more than the " +
+                        std::to_string(kMaxSeeds) + " seeds a list may have.");
+    }
+    items.push_back({*a, *b, item});
     begin = end + 1;
   }
+  // A seed listed twice would run twice and count twice.
+  std::vector<const Item*> sorted;
+  for (const Item& item : items) sorted.push_back(&item);
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const Item* x, const Item* y) { return x->first < y->first; });
+  for (std::size_t i = 1; i < sorted.size(); ++i) {
+    const Item& earlier = *sorted[i - 1];
+    const Item& later = *sorted[i];
+    if (later.first <= earlier.last) {
+      const Item& second = &later < &earlier ? earlier : later;
+      const Item& first = &later < &earlier ? later : earlier;
+      throw ConfigError(what + ": " + Quote(second.text) + " repeats seed " +
+                        std::to_string(later.first) + " of " + Quote(first.text) +
+                        "; list each seed once.");
+    }
+  }
+  std::vector<std::uint64_t> seeds;
+  seeds.reserve(count);
+  for (const Item& item : items) {
+    // Counted, not compared with last: last may be the largest int64.
+    for (std::int64_t k = 0; k <= item.last - item.first; ++k) {
+      seeds.push_back(static_cast<std::uint64_t>(item.first) + static_cast<std::uint64_t>(k));
+    }
+  }
   return seeds;
+}
+
+bool IsCampaignName(std::string_view name) {
+  return !name.empty() && name.front() != '.' && name.find_first_of("/\\") == std::string::npos &&
+         LineProblem(name).empty() && name.find('\t') == std::string::npos;
 }
 
 bool IsCampaignFile(const fs::path& file) {
@@ -230,6 +290,11 @@ Campaign Campaign::FromFile(const fs::path& file, const std::vector<std::string>
   Campaign campaign;
   const Params head = Resolve(config, "campaign", Schema<DeclareCampaignParams>(), "", {});
   campaign.name = head.GetString("name").empty() ? file.stem().string() : head.GetString("name");
+  if (!head.GetString("name").empty() && !IsCampaignName(campaign.name)) {
+    throw ConfigError(config.Origin("campaign") + ": [campaign] name = " + Quote(campaign.name) +
+                      " cannot name the report folder and the shard files (not empty, no '/', "
+                      "'\\' or control character, not beginning with '.').");
+  }
   campaign.train = head.GetBool("train");
   campaign.target = head.GetString("target");
   campaign.runs = ReadRuns(config, file);
@@ -250,6 +315,12 @@ Campaign Campaign::FromConfigs(const std::vector<std::string>& files,
   // A variant is a name and overrides applied after --set.
   std::vector<std::pair<std::string, std::vector<std::string>>> parsed{{"", {}}};
   for (const auto& text : variants) parsed.push_back(ParseVariant(text));
+  if (files.size() * parsed.size() > kMaxChains) {
+    throw ConfigError("fdi bench: " + std::to_string(files.size()) + " configs, each as it is " +
+                      "and in " + std::to_string(parsed.size() - 1) +
+                      " variants, make more than the " + std::to_string(kMaxChains) +
+                      " chains a campaign may have.");
+  }
   for (const auto& file : files) {
     const std::string stem = fs::path(file).stem().string();
     for (const auto& [name, overrides] : parsed) {
@@ -261,6 +332,16 @@ Campaign Campaign::FromConfigs(const std::vector<std::string>& files,
     }
   }
   for (const auto seed : seeds) campaign.runs.push_back({fs::path(), seed});
+  // Two configs of the same name, or one variant name given twice, would make one chain name.
+  for (std::size_t i = 0; i < campaign.chains.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (campaign.chains[i].name == campaign.chains[j].name) {
+        throw ConfigError("fdi bench: two chains are named " + Quote(campaign.chains[i].name) +
+                          " (configs of the same file name, or a variant name given twice); "
+                          "rename one.");
+      }
+    }
+  }
   return campaign;
 }
 
