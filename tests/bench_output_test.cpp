@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -236,7 +237,7 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   EXPECT_THAT(test::ErrorOf([&] {
                 MergeShardsToFolder({s1.string(), bad}, c->dir / "m2", false, table);
               }),
-              ::testing::StartsWith(bad + ": not JSON ("));
+              ::testing::StartsWith(bad + " is not valid JSON: "));
   EXPECT_FALSE(fs::exists(c->dir / "m2"));
 
   // Without a folder, the merge goes to runs/<campaign> from where it runs.
@@ -246,6 +247,89 @@ TEST(BenchOutput, ShardFilesAreRefusedIfTheyExistUnlessForcedAndMergeToTheWholeR
   fs::current_path(cwd);
   EXPECT_EQ(by_default.folder, fs::path("runs") / "small");
   EXPECT_TRUE(fs::is_regular_file(c->dir / "runs" / "small" / "bench.csv"));
+}
+
+// A shard of one chain and two runs holding job 1, with an episode and a residual, as JSON.
+nlohmann::json ValidShard() {
+  BenchResults b;
+  b.campaign = "small";
+  b.digest = "0123456789abcdef";
+  b.shard_index = 1;
+  b.shard_count = 2;
+  b.chains.push_back(
+      {"fixed", "fixed", "", "", {"engine_gain"}, {{"fixed_threshold", "1.0.0"}}, "[plant]\n"});
+  b.runs = {{"test.ini", 1}, {"test.ini", 2}};
+  b.target = "engine_gain";
+  RunResult r;
+  r.seed = 2;
+  r.compute_seconds = 0.5;
+  r.metrics.episodes.push_back({"engine_gain", 10.0, 20.0, true, 3.0, "engine_gain"});
+  r.metrics.samples = 100;
+  r.metrics.residuals.push_back({"r", RunningStats(3, 0.5, 1.0), {{"engine_gain", {}}}});
+  b.jobs = {1};
+  b.results = {r};
+  return b.ToJson();
+}
+
+TEST(BenchOutput, ShardFilesOfTheWrongTypesOrRangesAreRefusedNamingTheKey) {
+  struct Case {
+    std::function<void(nlohmann::json&)> change;
+    std::string message;  // after "s.json: "
+  };
+  const Case cases[] = {
+      {[](auto& j) { j["shard"]["index"] = 1.5; },
+       "'shard.index' holds 1.5, not an integer in "
+       "[1, 2]."},
+      {[](auto& j) { j["shard"]["index"] = 3; },
+       "'shard.index' holds 3, not an integer in [1, 2]."},
+      {[](auto& j) { j["shard"]["count"] = true; },
+       "'shard.count' holds true, not an integer in "
+       "[1, 100000]."},
+      {[](auto& j) { j["campaign"] = "../../elsewhere"; },
+       "'campaign' holds \"../../elsewhere\", not a campaign name (letters, digits, '_', '-' and "
+       "'.', not first)."},
+      {[](auto& j) { j["runs"][0]["seed"] = -1; }, "'runs[0].seed' holds -1, not an integer >= 0."},
+      {[](auto& j) { j["jobs"][0]["seed"] = "2"; },
+       "'jobs[0].seed' holds \"2\", not an integer >= 0."},
+      {[](auto& j) { j["jobs"][0]["compute_seconds"] = -0.5; },
+       "'jobs[0].compute_seconds' holds -0.5, not a finite number >= 0."},
+      {[](auto& j) { j["jobs"][0]["metrics"]["samples"] = 99.5; },
+       "'jobs[0].metrics.samples' holds 99.5, not an integer >= 0."},
+      {[](auto& j) { j["jobs"][0]["metrics"]["episodes"][0]["detected"] = 1; },
+       "'jobs[0].metrics.episodes[0].detected' holds 1, not true or false."},
+      {[](auto& j) { j["jobs"][0]["metrics"]["residuals"][0]["fault_free"]["m2"] = -1.0; },
+       "'jobs[0].metrics.residuals[0].fault_free.m2' holds -1.0, not a finite number >= 0."},
+      {[](auto& j) { j["jobs"][0]["metrics"]["residuals"][0]["faults"][0] = {"engine_gain"}; },
+       "'jobs[0].metrics.residuals[0].faults[0]' holds [\"engine_gain\"], not [fault, moments]."},
+      {[](auto& j) { j["chains"][0]["faults"] = "engine_gain"; },
+       "'chains[0].faults' holds \"engine_gain\", not an array."},
+      {[](auto& j) { j["jobs"] = nlohmann::json::object(); }, "'jobs' holds {}, not an array."},
+      {[](auto& j) { j["jobs"][0].erase("metrics"); }, "'jobs[0]' has no key 'metrics'."},
+  };
+  EXPECT_EQ(BenchResults::FromJson(ValidShard(), "s.json").jobs, std::vector<std::int64_t>{1});
+  for (const Case& c : cases) {
+    nlohmann::json j = ValidShard();
+    c.change(j);
+    EXPECT_EQ(test::ErrorOf([&] { BenchResults::FromJson(j, "s.json"); }), "s.json: " + c.message);
+  }
+}
+
+TEST(BenchOutput, AShardFileWithAKeyTwiceOrLargerThanTheLimitIsRefused) {
+  test::TempDir dir;
+  const fs::path twice = dir / "twice.json";
+  std::string text = ValidShard().dump();
+  text.insert(1, "\"target\": \"pitch_leak\", ");
+  test::WriteText(twice, text);
+  std::ostringstream table;
+  EXPECT_EQ(test::ErrorOf([&] { MergeShardsToFolder({twice.string()}, dir / "m", false, table); }),
+            twice.string() + " is not valid JSON: the key 'target' is given twice in one object.");
+  // A sparse file: its size is read, not its bytes.
+  const fs::path big = dir / "big.json";
+  test::WriteText(big, "");
+  fs::resize_file(big, kMaxShardFileBytes + 1);
+  EXPECT_EQ(test::ErrorOf([&] { MergeShardsToFolder({big.string()}, dir / "m", false, table); }),
+            "'" + big.string() + "' is larger than 1 GiB, the most fdi reads of such a file.");
+  EXPECT_FALSE(fs::exists(dir / "m"));
 }
 
 }  // namespace

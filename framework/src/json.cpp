@@ -87,8 +87,11 @@ std::int64_t JsonInt(const json& value, const std::string& key, std::int64_t min
 }
 
 std::uint64_t JsonUnsigned(const json& value, const std::string& key) {
-  if (!value.is_number_unsigned()) Refuse(value, key, "an integer >= 0");
-  return value.get<std::uint64_t>();
+  if (value.is_number_unsigned()) return value.get<std::uint64_t>();
+  if (value.is_number_integer() && value.get<std::int64_t>() >= 0) {
+    return static_cast<std::uint64_t>(value.get<std::int64_t>());
+  }
+  Refuse(value, key, "an integer >= 0");
 }
 
 double JsonNumber(const json& value, const std::string& key, double min) {
@@ -108,6 +111,11 @@ bool JsonBool(const json& value, const std::string& key) {
 std::string JsonString(const json& value, const std::string& key) {
   if (!value.is_string()) Refuse(value, key, "a string");
   return value.get<std::string>();
+}
+
+const json& JsonArray(const json& value, const std::string& key) {
+  if (!value.is_array()) Refuse(value, key, "an array");
+  return value;
 }
 
 std::string JsonPath(const std::string& path, const std::string& key) {

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "fdi/error.hpp"
+#include "fdi/json.hpp"
 
 namespace fdi {
 
@@ -16,9 +17,27 @@ nlohmann::json StatsJson(const RunningStats& stats) {
   return {{"count", stats.count()}, {"mean", stats.mean()}, {"m2", stats.m2()}};
 }
 
-RunningStats StatsFromJson(const nlohmann::json& json) {
-  return RunningStats(json.at("count").get<std::int64_t>(), json.at("mean").get<double>(),
-                      json.at("m2").get<double>());
+// The value at `key` of `object` (which `path` names), read by `read` with the key's path.
+template <class Read>
+decltype(auto) Field(const nlohmann::json& object, const std::string& path, const char* key,
+                     Read read) {
+  return read(JsonAt(object, path, key), JsonPath(path, key));
+}
+
+// Typed readers with a lower bound, for Field.
+auto NumberFrom(double min) {
+  return [min](const nlohmann::json& v, const std::string& key) { return JsonNumber(v, key, min); };
+}
+auto Number(const nlohmann::json& v, const std::string& key) {
+  return JsonNumber(v, key);
+}
+auto Count(const nlohmann::json& v, const std::string& key) {
+  return JsonInt(v, key, 0);
+}
+
+RunningStats StatsFromJson(const nlohmann::json& json, const std::string& path) {
+  return RunningStats(Field(json, path, "count", Count), Field(json, path, "mean", Number),
+                      Field(json, path, "m2", NumberFrom(0.0)));
 }
 
 }  // namespace
@@ -60,36 +79,50 @@ nlohmann::json MetricsSummary::ToJson() const {
   return out;
 }
 
-MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json) {
+MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json, const std::string& path) {
   MetricsSummary m;
-  for (const auto& item : json.at("episodes")) {
+  const nlohmann::json& episodes = Field(json, path, "episodes", JsonArray);
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const nlohmann::json& item = episodes[i];
+    const std::string where = JsonPath(path, "episodes[" + std::to_string(i) + "]");
     EpisodeResult e;
-    e.fault = item.at("fault").get<std::string>();
-    e.start_s = item.at("start_s").get<double>();
-    e.end_s = item.at("end_s").get<double>();
-    e.detected = item.at("detected").get<bool>();
-    e.delay_s = e.detected ? item.at("delay_s").get<double>() : 0.0;
+    e.fault = Field(item, where, "fault", JsonString);
+    e.start_s = Field(item, where, "start_s", Number);
+    e.end_s = Field(item, where, "end_s", Number);
+    e.detected = Field(item, where, "detected", JsonBool);
+    e.delay_s = e.detected ? Field(item, where, "delay_s", Number) : 0.0;
     e.isolated_as =
-        item.at("isolated_as").is_null() ? "" : item.at("isolated_as").get<std::string>();
+        Field(item, where, "isolated_as", [](const nlohmann::json& v, const std::string& key) {
+          return v.is_null() ? std::string() : JsonString(v, key);
+        });
     m.episodes.push_back(std::move(e));
   }
-  m.ground_truth = json.at("ground_truth").get<bool>();
-  m.samples = json.at("samples").get<std::int64_t>();
-  m.seconds_per_sample = json.at("seconds_per_sample").get<double>();
-  m.duration_s = json.at("duration_s").get<double>();
-  m.alarms = json.at("alarms").get<std::int64_t>();
-  m.false_alarms = json.at("false_alarms").get<std::int64_t>();
-  m.false_alarms_per_hour = json.at("false_alarms_per_hour").get<double>();
-  m.fault_free_s = json.at("fault_free_s").get<double>();
-  m.alarm_time_fault_free_s = json.at("alarm_time_fault_free_s").get<double>();
-  m.blind_time_s = json.at("blind_time_s").get<double>();
-  m.warmup_s = json.at("warmup_s").get<double>();
-  for (const auto& item : json.at("residuals")) {
+  m.ground_truth = Field(json, path, "ground_truth", JsonBool);
+  m.samples = Field(json, path, "samples", Count);
+  m.seconds_per_sample = Field(json, path, "seconds_per_sample", NumberFrom(0.0));
+  m.duration_s = Field(json, path, "duration_s", NumberFrom(0.0));
+  m.alarms = Field(json, path, "alarms", Count);
+  m.false_alarms = Field(json, path, "false_alarms", Count);
+  m.false_alarms_per_hour = Field(json, path, "false_alarms_per_hour", NumberFrom(0.0));
+  m.fault_free_s = Field(json, path, "fault_free_s", NumberFrom(0.0));
+  m.alarm_time_fault_free_s = Field(json, path, "alarm_time_fault_free_s", NumberFrom(0.0));
+  m.blind_time_s = Field(json, path, "blind_time_s", NumberFrom(0.0));
+  m.warmup_s = Field(json, path, "warmup_s", NumberFrom(0.0));
+  const nlohmann::json& residuals = Field(json, path, "residuals", JsonArray);
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    const nlohmann::json& item = residuals[i];
+    const std::string where = JsonPath(path, "residuals[" + std::to_string(i) + "]");
     ResidualMoments r;
-    r.residual = item.at("residual").get<std::string>();
-    r.fault_free = StatsFromJson(item.at("fault_free"));
-    for (const auto& fault : item.at("faults")) {
-      r.faults.emplace_back(fault.at(0).get<std::string>(), StatsFromJson(fault.at(1)));
+    r.residual = Field(item, where, "residual", JsonString);
+    r.fault_free = Field(item, where, "fault_free", StatsFromJson);
+    const nlohmann::json& faults = Field(item, where, "faults", JsonArray);
+    for (std::size_t k = 0; k < faults.size(); ++k) {
+      const std::string key = JsonPath(where, "faults[" + std::to_string(k) + "]");
+      const nlohmann::json& pair = JsonArray(faults[k], key);
+      if (pair.size() != 2) {
+        throw DataError("'" + key + "' holds " + JsonShown(pair) + ", not [fault, moments]");
+      }
+      r.faults.emplace_back(JsonString(pair[0], key + "[0]"), StatsFromJson(pair[1], key + "[1]"));
     }
     m.residuals.push_back(std::move(r));
   }

@@ -79,6 +79,7 @@ TEST(Json, TypedValuesRefuseWhatGetWouldConvert) {
       {[&] { JsonNumber(j["neg"], "neg", 0.0); }, "'neg' holds -1, not a finite number >= 0"},
       {[&] { JsonBool(j["n"], "n"); }, "'n' holds 3, not true or false"},
       {[&] { JsonString(j["n"], "n"); }, "'n' holds 3, not a string"},
+      {[&] { JsonArray(j["o"], "o"); }, "'o' holds {\"k\":1}, not an array"},
       {[&] { JsonAt(j, "", "missing"); }, "the top level has no key 'missing'"},
       {[&] { JsonAt(j["o"], "o", "x"); }, "'o' has no key 'x'"},
       {[&] { JsonAt(j["n"], "n", "x"); }, "'n' holds 3, not an object"},
@@ -86,6 +87,7 @@ TEST(Json, TypedValuesRefuseWhatGetWouldConvert) {
   for (const Case& c : cases) EXPECT_EQ(ErrorOf(c.read), c.message);
   EXPECT_EQ(JsonInt(j["n"], "n", 3, 3), 3);
   EXPECT_EQ(JsonUnsigned(j["big"], "big"), 18446744073709551615u);
+  EXPECT_EQ(JsonUnsigned(nlohmann::json(std::int64_t{5}), "five"), 5u);
   EXPECT_EQ(JsonNumber(j["n"], "n"), 3.0);
   EXPECT_EQ(JsonString(j["s"], "s"), "7");
   EXPECT_EQ(JsonAt(j["o"], "o", "k"), 1);

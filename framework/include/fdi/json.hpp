@@ -36,6 +36,8 @@ FDI_EXPORT double JsonNumber(const nlohmann::json& value, const std::string& key
                              double min = -std::numeric_limits<double>::infinity());
 FDI_EXPORT bool JsonBool(const nlohmann::json& value, const std::string& key);
 FDI_EXPORT std::string JsonString(const nlohmann::json& value, const std::string& key);
+/// `value` when it is an array.
+FDI_EXPORT const nlohmann::json& JsonArray(const nlohmann::json& value, const std::string& key);
 
 /// The value of `key` in `object`; a DataError "'PATH' has no key 'KEY'" or "'PATH' holds ..., not
 /// an object" when there is none. `path` names `object` ("" for the top level).

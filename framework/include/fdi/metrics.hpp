@@ -49,8 +49,9 @@ struct FDI_EXPORT MetricsSummary {
   std::vector<ResidualMoments> residuals;  // per judged residual, in test order, each once
 
   nlohmann::json ToJson() const;
-  /// Reads what ToJson wrote; nlohmann::json::exception on a missing or mistyped field.
-  static MetricsSummary FromJson(const nlohmann::json& json);
+  /// Reads what ToJson wrote; a missing field, one of another type or a count or time below zero
+  /// is a DataError naming it, after `path` ("jobs[3].metrics").
+  static MetricsSummary FromJson(const nlohmann::json& json, const std::string& path = "");
 };
 
 /// Accumulates the metrics sample by sample, in constant memory per episode.

@@ -9,6 +9,7 @@
 
 #include "fdi/error.hpp"
 #include "fdi/io.hpp"
+#include "fdi/json.hpp"
 #include "fdi/params.hpp"
 #include "fdi/run_folder.hpp"
 
@@ -19,13 +20,7 @@ namespace fs = std::filesystem;
 namespace {
 
 BenchResults ReadShardFile(const std::string& file) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(ReadTextFile(file));
-  } catch (const nlohmann::json::exception& e) {
-    throw DataError(file + ": not JSON (" + e.what() + ").");
-  }
-  return BenchResults::FromJson(json, file);
+  return BenchResults::FromJson(ParseJson(ReadTextFile(file, kMaxShardFileBytes), file), file);
 }
 
 bool IsShardFile(const fs::path& file) {
@@ -51,7 +46,7 @@ std::pair<int, int> ParseShard(const std::string& text) {
   const auto slash = text.find('/');
   const auto i = parse::Int(text.substr(0, slash));
   const auto n = slash == std::string::npos ? std::nullopt : parse::Int(text.substr(slash + 1));
-  if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > 100000) {
+  if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > kMaxShards) {
     throw ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
   }
   return {static_cast<int>(*i) - 1, static_cast<int>(*n)};

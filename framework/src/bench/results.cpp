@@ -5,6 +5,7 @@
 
 #include "fdi/bench.hpp"
 #include "fdi/error.hpp"
+#include "fdi/json.hpp"
 
 namespace fdi {
 
@@ -47,36 +48,80 @@ nlohmann::json BenchResults::ToJson() const {
   return out;
 }
 
+namespace {
+
+// The value at `key` of `object` (which `path` names), read by `read` with the key's path.
+template <class Read>
+decltype(auto) Field(const nlohmann::json& object, const std::string& path, const char* key,
+                     Read read) {
+  return read(JsonAt(object, path, key), JsonPath(path, key));
+}
+
+std::vector<std::string> Strings(const nlohmann::json& value, const std::string& key) {
+  std::vector<std::string> out;
+  const nlohmann::json& items = JsonArray(value, key);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    out.push_back(JsonString(items[i], key + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+}  // namespace
+
 BenchResults BenchResults::FromJson(const nlohmann::json& json, const std::string& origin) {
   BenchResults b;
   try {
-    b.campaign = json.at("campaign").get<std::string>();
-    b.digest = json.at("digest").get<std::string>();
-    b.shard_index = json.at("shard").at("index").get<int>() - 1;
-    b.shard_count = json.at("shard").at("count").get<int>();
-    b.target = json.at("target").get<std::string>();
-    for (const auto& c : json.at("chains")) {
-      b.chains.push_back({c.at("name").get<std::string>(), c.at("family").get<std::string>(),
-                          c.at("sweep_key").get<std::string>(),
-                          c.at("sweep_value").get<std::string>(),
-                          c.at("faults").get<std::vector<std::string>>(), c.at("plugins"),
-                          c.at("config").get<std::string>()});
+    b.campaign = Field(json, "", "campaign", JsonString);
+    if (!IsCampaignName(b.campaign)) {
+      throw DataError("'campaign' holds " + JsonShown(json.at("campaign")) +
+                      ", not a campaign name (letters, digits, '_', '-' and '.', not first)");
     }
-    for (const auto& r : json.at("runs")) {
-      b.runs.push_back(
-          {fs::path(r.at("scenario").get<std::string>()), r.at("seed").get<std::uint64_t>()});
+    b.digest = Field(json, "", "digest", JsonString);
+    const nlohmann::json& shard = JsonAt(json, "", "shard");
+    b.shard_count = static_cast<int>(
+        Field(shard, "shard", "count", [](const nlohmann::json& v, const std::string& key) {
+          return JsonInt(v, key, 1, kMaxShards);
+        }));
+    b.shard_index = static_cast<int>(Field(shard, "shard", "index",
+                                           [&](const nlohmann::json& v, const std::string& key) {
+                                             return JsonInt(v, key, 1, b.shard_count);
+                                           })) -
+                    1;
+    b.target = Field(json, "", "target", JsonString);
+    const nlohmann::json& chains = Field(json, "", "chains", JsonArray);
+    for (std::size_t i = 0; i < chains.size(); ++i) {
+      const nlohmann::json& c = chains[i];
+      const std::string where = "chains[" + std::to_string(i) + "]";
+      b.chains.push_back(
+          {Field(c, where, "name", JsonString), Field(c, where, "family", JsonString),
+           Field(c, where, "sweep_key", JsonString), Field(c, where, "sweep_value", JsonString),
+           Field(c, where, "faults", Strings), JsonAt(c, where, "plugins"),
+           Field(c, where, "config", JsonString)});
+    }
+    const nlohmann::json& runs = Field(json, "", "runs", JsonArray);
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const std::string where = "runs[" + std::to_string(i) + "]";
+      b.runs.push_back({fs::path(Field(runs[i], where, "scenario", JsonString)),
+                        Field(runs[i], where, "seed", JsonUnsigned)});
     }
     const auto total = static_cast<std::int64_t>(b.chains.size() * b.runs.size());
-    for (const auto& j : json.at("jobs")) {
-      const auto job = j.at("job").get<std::int64_t>();
+    const nlohmann::json& jobs = Field(json, "", "jobs", JsonArray);
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      const nlohmann::json& j = jobs[i];
+      const std::string where = "jobs[" + std::to_string(i) + "]";
+      const auto job = Field(j, where, "job", [](const nlohmann::json& v, const std::string& key) {
+        return JsonInt(v, key);
+      });
       if (job < 0 || job >= total || (!b.jobs.empty() && job <= b.jobs.back())) {
         throw DataError("job " + std::to_string(job) + " is out of order or range");
       }
       b.jobs.push_back(job);
       RunResult result;
-      result.seed = j.at("seed").get<std::uint64_t>();
-      result.compute_seconds = j.at("compute_seconds").get<double>();
-      result.metrics = MetricsSummary::FromJson(j.at("metrics"));
+      result.seed = Field(j, where, "seed", JsonUnsigned);
+      result.compute_seconds = Field(
+          j, where, "compute_seconds",
+          [](const nlohmann::json& v, const std::string& key) { return JsonNumber(v, key, 0.0); });
+      result.metrics = MetricsSummary::FromJson(JsonAt(j, where, "metrics"), where + ".metrics");
       b.results.push_back(std::move(result));
     }
     b.provenance = json.value("provenance", nlohmann::json::object());
