@@ -14,6 +14,7 @@
 
 #include "fdi/io.hpp"
 #include "fdi/plugin.hpp"
+#include "fdi/text.hpp"
 #include "model_file.hpp"
 #include "network.hpp"
 #include "train.hpp"
@@ -22,6 +23,9 @@ namespace fdi::plugins {
 
 class Mlp final : public Model {
  public:
+  // Numbers Levenberg-Marquardt may hold in its matrices (8 GiB).
+  static constexpr std::uint64_t kMaxLmEntries = std::uint64_t{1} << 30;
+
   static void DeclareParams(ParamSchema& s) {
     DeclareEstimatorParams(s);
     s.Add("hidden", ParamType::kList, "10", "", "Neurons of each hidden layer, e.g. 10 or 20 10");
@@ -32,15 +36,17 @@ class Mlp final : public Model {
           "updating, PAPER.md eq. 9) or adam (mini-batch)")
         .Choices({"lm", "bpea", "adam"});
     const mlp::TrainOptions d;
-    s.Add("epochs", d.epochs, "", "Maximum epochs per restart").Min(1);
+    s.Add("epochs", d.epochs, "", "Maximum epochs per restart").Min(1).Max(1e9);
     s.Add("target_mse", d.target_mse, "target unit^2",
           "Stop when the training MSE reaches this (0: off; the paper's J-bar is half an MSE)")
         .Min(0);
     s.Add("max_fail", d.max_fail, "",
           "Stop after this many epochs in a row without a better validation MSE")
-        .Min(1);
+        .Min(1)
+        .Max(1e9);
     s.Add("restarts", d.restarts, "", "Seeded initialisations; the best by validation is kept")
-        .Min(1);
+        .Min(1)
+        .Max(1e6);
     s.Add("time_limit", d.time_limit, "s", "Limit on the whole training run (0: none)").Min(0);
     s.Add("mu", d.mu, "", "lm: initial damping").Min(1e-300);
     s.Add("mu_decrease", d.mu_decrease, "", "lm: damping factor after a good step")
@@ -51,9 +57,10 @@ class Mlp final : public Model {
     s.Add("eta", d.eta, "", "bpea: step length").Min(1e-300);
     s.Add("shuffle", d.shuffle, "", "bpea: visit the samples in a new random order each epoch");
     s.Add("learning_rate", d.learning_rate, "", "adam: step size").Min(1e-300);
-    s.Add("batch_size", d.batch_size, "", "adam: samples per mini-batch").Min(1);
+    s.Add("batch_size", d.batch_size, "", "adam: samples per mini-batch").Min(1).Max(1e9);
     s.Add("whiteness_lags", 20, "", "Lags of the residual autocorrelation test (footnote 2)")
-        .Min(1);
+        .Min(1)
+        .Max(1e6);
     s.Optional("nnsysid_w1", ParamType::kPath, "",
                "NNSYSID input-to-hidden weights W1 (hidden x (inputs+1), bias last): a text "
                "matrix; with nnsysid_w2 the model is read from them, not trained");
@@ -74,11 +81,25 @@ class Mlp final : public Model {
     }
     for (const auto& h : p.GetList("hidden")) {
       const auto value = parse::Int(h);
-      if (!value || *value < 1 || *value > 100000) {
-        throw ConfigError("[" + section() + "] hidden: '" + h +
-                          "' is not a neuron count (an integer from 1 to 100000).");
+      if (!value || *value < 1 || *value > mlp::kMaxNeurons) {
+        throw ConfigError("[" + section() + "] hidden: " + Quote(h) +
+                          " is not a neuron count (an integer from 1 to " +
+                          std::to_string(mlp::kMaxNeurons) + ").");
       }
       hidden_.push_back(static_cast<int>(*value));
+    }
+    // The network is allocated here: bound it before.
+    std::vector<double> layers(hidden_.begin(), hidden_.end());
+    layers.push_back(static_cast<double>(targets().size()));
+    const double parameters = mlp::ParameterCount(static_cast<double>(inputs().size()), layers);
+    if (parameters > mlp::kMaxParameters) {
+      throw ConfigError("[" + section() + "] hidden = " + Quote(p.values().at("hidden").back()) +
+                        ": a network of " + std::to_string(inputs().size()) + " inputs, these " +
+                        "hidden layers and " + std::to_string(targets().size()) + " outputs has " +
+                        std::to_string(static_cast<std::int64_t>(parameters)) +
+                        " parameters, more than the " +
+                        std::to_string(static_cast<std::int64_t>(mlp::kMaxParameters)) +
+                        " the mlp plugin builds.");
     }
     const std::string activation = p.GetString("activation");
     activation_ = activation == "logistic" ? Activation::kLogistic
@@ -179,6 +200,23 @@ class Mlp final : public Model {
     options.seed = data.seed;
     mlp::Network network(static_cast<int>(inputs().size()), hidden_,
                          static_cast<int>(targets().size()), activation_);
+    if (options.algorithm == mlp::Algorithm::kLm) {
+      // Levenberg-Marquardt holds the Jacobian (a row per training row and output) and the
+      // normal matrix (parameters squared) at once.
+      const double p = static_cast<double>(network.parameter_count());
+      const double rows = static_cast<double>(data.inputs.rows()) * network.output_size();
+      const double entries = p * p + rows * p;
+      if (entries > static_cast<double>(kMaxLmEntries)) {
+        throw ConfigError(
+            "[" + section() + "] algorithm = lm: " + std::to_string(data.inputs.rows()) +
+            " training rows and the " + std::to_string(network.parameter_count()) +
+            " parameters of hidden = " + Quote(Join(hidden_).substr(1, Join(hidden_).size() - 2)) +
+            " need " + parse::Format(std::ceil(entries * 8.0 / (1 << 30))) +
+            " GiB of matrices, more than the " + ByteSize(kMaxLmEntries * 8) +
+            " the mlp plugin allocates for them; use algorithm = adam, fewer hidden "
+            "neurons or fewer training rows.");
+      }
+    }
     const mlp::TrainResult result = mlp::Train(network, scaled, options);
 
     model_.network = network;
@@ -248,7 +286,7 @@ class Mlp final : public Model {
 
   void DoLoad(const std::filesystem::path& file) override {
     const std::string where = "model file '" + file.string() + "' of [" + section() + "]";
-    mlp::ModelFile f = mlp::FromJson(ReadTextFile(file), where);
+    mlp::ModelFile f = mlp::FromJson(ReadTextFile(file, mlp::kMaxModelFileBytes), where);
     const std::vector<std::string> expected_inputs = input_names();
     std::vector<std::string> got_inputs;
     for (const auto& in : f.inputs) got_inputs.push_back(in.ToString());

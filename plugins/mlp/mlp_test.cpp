@@ -182,6 +182,47 @@ TEST(Mlp, DampingAboveItsMaximumIsAConfigError) {
   EXPECT_THAT(message, HasSubstr("[model.y]: mu must be positive and below mu_max."));
 }
 
+TEST(Mlp, NetworkLargerThanTheLimitIsAConfigErrorNamingHidden) {
+  EXPECT_EQ(ConfigErrorOf([] {
+              MakeModel({{"hidden", "100000 100000"}});
+            }),
+            "[model.y] hidden = '100000 100000': a network of 2 inputs, these hidden layers and 1 "
+            "outputs has 10000500001 parameters, more than the 10000000 the mlp plugin builds.");
+  EXPECT_EQ(ConfigErrorOf([] {
+              MakeModel({{"hidden", "100001"}});
+            }),
+            "[model.y] hidden: '100001' is not a neuron count (an integer from 1 to 100000).");
+}
+
+TEST(Mlp, CountsBeyondWhatTheTrainingTakesAreConfigErrors) {
+  for (const char* key : {"epochs", "max_fail", "batch_size"}) {
+    EXPECT_THAT(ConfigErrorOf([&] {
+                  MakeModel({{key, "4294967297"}});
+                }),
+                HasSubstr("key '" + std::string(key) +
+                          "' = '4294967297' is not valid: expected an integer in [1, 1e+09]."));
+  }
+  for (const char* key : {"restarts", "whiteness_lags"}) {
+    EXPECT_THAT(ConfigErrorOf([&] {
+                  MakeModel({{key, "4294967297"}});
+                }),
+                HasSubstr("key '" + std::string(key) +
+                          "' = '4294967297' is not valid: expected an integer in [1, 1e+06]."));
+  }
+}
+
+TEST(Mlp, LevenbergMarquardtBeyondItsMemoryLimitIsAConfigError) {
+  const auto model = MakeModel({{"hidden", "20000"}});
+  const TrainingSet data = SyntheticSet();
+  const std::string message = ConfigErrorOf([&] { model->Train(data); });
+  EXPECT_THAT(message, HasSubstr("[model.y] algorithm = lm: " + std::to_string(data.inputs.rows()) +
+                                 " training rows and the 80001 parameters of hidden = '20000' "
+                                 "need "));
+  EXPECT_THAT(message, HasSubstr(" GiB of matrices, more than the 8 GiB the mlp plugin allocates "
+                                 "for them; use algorithm = adam, fewer hidden neurons or fewer "
+                                 "training rows."));
+}
+
 TEST(Mlp, DeclaresDelayedInputsAndDefaultOutputNames) {
   const auto model = MakeModel();
   ASSERT_EQ(model->inputs().size(), 2u);
@@ -615,6 +656,16 @@ TEST(Mlp, LoadOfAMalformedFileNamesTheFileAndSection) {
   EXPECT_THAT(message, HasSubstr("model file '" + (dir / "m.json").string() +
                                  "' of [model.y] has format version 2, this plugin reads "
                                  "version 1."));
+}
+
+TEST(Mlp, LoadOfAFileLargerThanTheLimitIsRefused) {
+  TempDir dir;
+  WriteText(dir / "m.json", "");
+  std::filesystem::resize_file(dir / "m.json", (std::uint64_t{512} << 20) + 1);  // sparse
+  const auto model = MakeModel();
+  EXPECT_EQ(ErrorOf([&] { model->Load(dir / "m.json"); }),
+            "'" + (dir / "m.json").string() +
+                "' is larger than 512 MiB, the most fdi reads of such a file.");
 }
 
 TEST(Mlp, FailedLoadLeavesTheModelUnchanged) {

@@ -1,16 +1,43 @@
 #include "model_file.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <initializer_list>
 
 #include "fdi/error.hpp"
 #include "fdi/io.hpp"
+#include "fdi/json.hpp"
 #include "fdi/params.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi::mlp {
+
+double ParameterCount(double inputs, const std::vector<double>& layers) {
+  double count = 0.0;
+  for (const double neurons : layers) {
+    count += (inputs + 1.0) * neurons;
+    inputs = neurons;
+  }
+  return count;
+}
 
 namespace {
 
 using nlohmann::json;
+
+// Refuses a key of `object` that is not in `known`, naming the known ones.
+void OnlyKnownKeys(const json& object, std::initializer_list<const char*> known,
+                   const std::string& where, const std::string& what) {
+  for (const auto& item : object.items()) {
+    if (std::find_if(known.begin(), known.end(), [&](const char* k) { return item.key() == k; }) ==
+        known.end()) {
+      std::string names;
+      for (const char* k : known) names += std::string(names.empty() ? "" : ", ") + k;
+      throw DataError(where + ": " + what + " has no key " + Quote(item.key()) + "; its keys are " +
+                      names + ".");
+    }
+  }
+}
 
 std::vector<double> ToVector(const Eigen::VectorXd& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
@@ -27,7 +54,7 @@ const json& Key(const json& j, const std::string& key, const std::string& where)
 }
 
 double Number(const json& v, const std::string& where, const std::string& key) {
-  if (!v.is_number()) Bad(where, key, "holds " + v.dump() + ", not a number");
+  if (!v.is_number()) Bad(where, key, "holds " + JsonShown(v) + ", not a number");
   const double x = v.get<double>();
   if (!std::isfinite(x)) Bad(where, key, "holds a value that is not finite");
   return x;
@@ -46,7 +73,7 @@ std::vector<std::string> Strings(const json& v, const std::string& where, const 
   if (!v.is_array()) Bad(where, key, "must be a list of names");
   std::vector<std::string> out;
   for (const auto& item : v) {
-    if (!item.is_string()) Bad(where, key, "holds " + item.dump() + ", not a name");
+    if (!item.is_string()) Bad(where, key, "holds " + JsonShown(item) + ", not a name");
     out.push_back(item.get<std::string>());
   }
   return out;
@@ -57,7 +84,7 @@ Activation ActivationOf(const json& v, const std::string& where, const std::stri
        {Activation::kIdentity, Activation::kTanh, Activation::kLogistic, Activation::kRelu}) {
     if (v.is_string() && v.get<std::string>() == ActivationName(a)) return a;
   }
-  Bad(where, key, "is " + v.dump() + "; known: identity, tanh, logistic, relu");
+  Bad(where, key, "is " + JsonShown(v) + "; known: identity, tanh, logistic, relu");
 }
 
 void CheckSize(const Eigen::VectorXd& v, Eigen::Index size, const std::string& where,
@@ -103,23 +130,22 @@ nlohmann::json ToJson(const ModelFile& f) {
 }
 
 ModelFile FromJson(const std::string& text, const std::string& where) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw DataError(where + " is not valid JSON: " + e.what());
-  }
+  const json j = ParseJson(text, where);
   if (!j.is_object()) throw DataError(where + " is not a JSON object.");
   const json& format = Key(j, "format", where);
   if (format != kModelFormat) {
-    throw DataError(where + " has format " + format.dump() + ", expected \"" + kModelFormat +
+    throw DataError(where + " has format " + JsonShown(format) + ", expected \"" + kModelFormat +
                     "\" (a model file of the mlp plugin).");
   }
   const json& version = Key(j, "version", where);
   if (version != kModelFormatVersion) {
-    throw DataError(where + " has format version " + version.dump() +
+    throw DataError(where + " has format version " + JsonShown(version) +
                     ", this plugin reads version " + std::to_string(kModelFormatVersion) + ".");
   }
+  OnlyKnownKeys(j,
+                {"format", "version", "inputs", "delays", "targets", "outputs", "input_offset",
+                 "input_scale", "layers", "output_offset", "output_scale", "training"},
+                where, "the model file");
   ModelFile f;
   const std::vector<std::string> names = Strings(Key(j, "inputs", where), where, "inputs");
   const json& delays = Key(j, "delays", where);
@@ -134,7 +160,7 @@ ModelFile FromJson(const std::string& text, const std::string& where) {
     }
     if (delays[i] != f.inputs.back().delay) {
       Bad(where, "delays[" + std::to_string(i) + "]",
-          "is " + delays[i].dump() + " but input " + names[i] + " has delay " +
+          "is " + JsonShown(delays[i]) + " but input " + names[i] + " has delay " +
               std::to_string(f.inputs.back().delay));
     }
   }
@@ -159,15 +185,31 @@ ModelFile FromJson(const std::string& text, const std::string& where) {
   if (!layers.is_array() || layers.empty()) Bad(where, "layers", "must be a non-empty list");
   std::vector<DenseLayer> dense;
   Eigen::Index width = n_in;
+  double parameters = 0.0;
   for (std::size_t l = 0; l < layers.size(); ++l) {
     const std::string key = "layers[" + std::to_string(l) + "]";
     const json& layer = layers[l];
     if (!layer.is_object()) Bad(where, key, "must be an object");
+    OnlyKnownKeys(layer, {"activation", "weights", "bias"}, where, key);
     DenseLayer d;
     d.activation =
         ActivationOf(Key(layer, "activation", where + " " + key), where, key + ".activation");
     const json& rows = Key(layer, "weights", where + " " + key);
     if (!rows.is_array() || rows.empty()) Bad(where, key + ".weights", "must be a list of rows");
+    // The limits hold before the weights are allocated.
+    if (rows.size() > static_cast<std::size_t>(kMaxNeurons)) {
+      Bad(where, key + ".weights",
+          "has " + std::to_string(rows.size()) + " rows (neurons), more than the " +
+              std::to_string(kMaxNeurons) + " a layer may have");
+    }
+    parameters += ParameterCount(static_cast<double>(width), {static_cast<double>(rows.size())});
+    if (parameters > kMaxParameters) {
+      Bad(where, "layers",
+          "make a network of more than " +
+              std::to_string(static_cast<std::int64_t>(kMaxParameters)) +
+              " parameters, the most the mlp plugin reads (" + key + " brings it to " +
+              std::to_string(static_cast<std::int64_t>(parameters)) + ")");
+    }
     d.weights.resize(static_cast<Eigen::Index>(rows.size()), width);
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const std::string row_key = key + ".weights[" + std::to_string(r) + "]";
@@ -202,7 +244,7 @@ namespace {
 // A text matrix: one row per line, numbers separated by blanks or commas, `%` and `#` start
 // comments. Rows must have the same length.
 Eigen::MatrixXd ReadMatrix(const std::filesystem::path& file, const std::string& key) {
-  const std::string text = ReadTextFile(file);
+  const std::string text = ReadTextFile(file, kMaxModelFileBytes);
   std::vector<std::vector<double>> rows;
   std::size_t line_number = 0, first_line = 0;
   std::size_t start = 0;
@@ -223,7 +265,7 @@ Eigen::MatrixXd ReadMatrix(const std::filesystem::path& file, const std::string&
       const auto v = parse::Double(w);
       if (!v || !std::isfinite(*v)) {
         throw DataError(key + " '" + file.string() + "' line " + std::to_string(line_number) +
-                        ": '" + w + "' is not a finite number.");
+                        ": " + Quote(w) + " is not a finite number.");
       }
       row.push_back(*v);
     }
@@ -287,6 +329,14 @@ ModelFile ReadNnsysid(const std::filesystem::path& w1_file, const std::filesyste
                     " hidden neurons and the bias "
                     "make " +
                     std::to_string(outputs) + " x " + std::to_string(w1.rows() + 1) + ".");
+  }
+  if (w1.rows() > kMaxNeurons ||
+      ParameterCount(inputs, {static_cast<double>(w1.rows()), static_cast<double>(outputs)}) >
+          kMaxParameters) {
+    throw DataError("nnsysid_w1 '" + w1_file.string() + "' has " + std::to_string(w1.rows()) +
+                    " hidden neurons; a layer has at most " + std::to_string(kMaxNeurons) +
+                    " and a network at most " +
+                    std::to_string(static_cast<std::int64_t>(kMaxParameters)) + " parameters.");
   }
   ModelFile f;
   f.network.SetLayers({{w1.leftCols(inputs), w1.col(inputs), Activation::kTanh},

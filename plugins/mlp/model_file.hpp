@@ -10,6 +10,7 @@
 //    "output_offset": [...], "output_scale": [...], (y = z_L .* scale + offset)
 //    "training": {...}}
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -24,6 +25,17 @@ namespace fdi::mlp {
 inline constexpr const char* kModelFormat = "fdi.mlp";
 inline constexpr int kModelFormatVersion = 1;
 
+/// Limits of a network, from `hidden` or from a file: the neurons of a layer, and the parameters
+/// (weights and biases) of the whole network. A model file holds at most kMaxModelFileBytes,
+/// enough for kMaxParameters written as JSON.
+inline constexpr int kMaxNeurons = 100000;
+inline constexpr double kMaxParameters = 10e6;
+inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{512} << 20;
+
+/// The weights and biases of a network of `inputs` inputs, layers of `layers` neurons (the
+/// hidden ones, then the outputs); a double, so that no count overflows.
+double ParameterCount(double inputs, const std::vector<double>& layers);
+
 struct ModelFile {
   std::vector<ChannelRef> inputs;
   std::vector<std::string> targets, outputs;
@@ -34,9 +46,10 @@ struct ModelFile {
 
 nlohmann::json ToJson(const ModelFile& file);
 
-/// Parses and checks a model file's text: JSON syntax, format name and version, every key's
-/// type, shapes that chain, finite values. Each failure is an fdi::DataError that begins with
-/// `where` (the file and the section) and names the key.
+/// Parses and checks a model file's text: JSON syntax (no key twice), format name and version, no
+/// unknown key, every key's type, shapes that chain, the network limits, finite values. Each
+/// failure is an fdi::DataError that begins with `where` (the file and the section) and names
+/// the key.
 ModelFile FromJson(const std::string& text, const std::string& where);
 
 /// A network trained with the NNSYSID toolbox (Norgaard): W1 is hidden x (inputs + 1) and W2

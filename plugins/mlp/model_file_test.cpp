@@ -312,6 +312,55 @@ TEST(ModelFile, OutputNamesNotMatchingTheTargetsAreAnError) {
   EXPECT_EQ(message, kWhere + ": 'outputs' must name one output per target.");
 }
 
+TEST(ModelFile, WhatAStrictReaderRefusesIsAnErrorNamingTheKey) {
+  struct Case {
+    std::function<void(nlohmann::json&)> change;
+    std::string message;  // after kWhere
+  };
+  const Case cases[] = {
+      {[](auto& j) { j["scale"] = 1; },
+       ": the model file has no key 'scale'; its keys are format, version, inputs, delays, "
+       "targets, outputs, input_offset, input_scale, layers, output_offset, output_scale, "
+       "training."},
+      {[](auto& j) { j["layers"][1]["dropout"] = 0.5; },
+       ": layers[1] has no key 'dropout'; its keys are activation, weights, bias."},
+      {[](auto& j) { j["format"] = std::string(1000, 'f'); },
+       " has format \"" + std::string(63, 'f') +
+           "..., expected \"fdi.mlp\" (a model file of "
+           "the mlp plugin)."},
+      {[](auto& j) { j["inputs"][0] = "a\x01"; },
+       " inputs: channel 'a\\x01' is not a valid channel name (write a name such as U_m, or a "
+       "delayed tap such as U_m[-25])."},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(FromJsonError(c.change), kWhere + c.message);
+  }
+  std::string twice = ValidJson().dump();
+  twice.insert(1, "\"version\": 1, ");
+  EXPECT_EQ(ErrorOf([&] { FromJson(twice, kWhere); }),
+            kWhere + " is not valid JSON: the key 'version' is given twice in one object.");
+}
+
+TEST(ModelFile, LayersBeyondTheNetworkLimitsAreRefusedBeforeTheyAreRead) {
+  // A layer of more neurons than a layer may have.
+  EXPECT_EQ(FromJsonError([](auto& j) {
+              j["layers"][0]["weights"] = nlohmann::json::array_t(kMaxNeurons + 1, {1, 2, 3});
+            }),
+            kWhere +
+                ": 'layers[0].weights' has 100001 rows (neurons), more than the 100000 a "
+                "layer may have.");
+  // A wide layer, then one whose rows would be allocated at that width: refused on the count.
+  EXPECT_EQ(FromJsonError([](auto& j) {
+              j["layers"][0]["weights"] = nlohmann::json::array_t(kMaxNeurons, {1, 2, 3});
+              j["layers"][0]["bias"] = nlohmann::json::array_t(kMaxNeurons, 0);
+              j["layers"][1]["weights"] =
+                  nlohmann::json::array_t(kMaxNeurons, nlohmann::json::array());
+            }),
+            kWhere +
+                ": 'layers' make a network of more than 10000000 parameters, the most the "
+                "mlp plugin reads (layers[1] brings it to 10000500000).");
+}
+
 TEST(ModelFile, EmptyLayersAreAnError) {
   const std::string message = FromJsonError([](auto& j) { j["layers"] = nlohmann::json::array(); });
   EXPECT_EQ(message, kWhere + ": 'layers' must be a non-empty list.");
@@ -457,6 +506,20 @@ TEST(ModelFileNnsysid, WrongW2RowCountIsAnError) {
   EXPECT_EQ(files.Message(), "nnsysid_w2 '" + files.w2.string() +
                                  "' is 1 x 4; 2 outputs of 3 hidden neurons and the bias make "
                                  "2 x 4.");
+}
+
+TEST(ModelFileNnsysid, MoreHiddenNeuronsThanALayerMayHaveAreAnError) {
+  TempDir dir;
+  std::string w1;
+  for (int i = 0; i <= kMaxNeurons; ++i) w1 += "0 0\n";
+  std::string w2;
+  for (int i = 0; i <= kMaxNeurons + 1; ++i) w2 += "0 ";
+  WriteText(dir / "w1.txt", w1);
+  WriteText(dir / "w2.txt", w2 + "\n");
+  EXPECT_EQ(ErrorOf([&] { ReadNnsysid(dir / "w1.txt", dir / "w2.txt", "", "", 1, 1); }),
+            "nnsysid_w1 '" + (dir / "w1.txt").string() +
+                "' has 100001 hidden neurons; a layer has at most 100000 and a network at most "
+                "10000000 parameters.");
 }
 
 TEST(ModelFileNnsysid, ScaleFileWithZeroStandardDeviationIsAnError) {
