@@ -9,7 +9,9 @@
 #include <cmath>
 
 #include "fdi/io.hpp"
+#include "fdi/json.hpp"
 #include "fdi/plugin.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi::plugins {
 
@@ -17,6 +19,8 @@ class Linear final : public Model {
  public:
   static constexpr const char* kFormat = "fdi.linear";
   static constexpr int kFormatVersion = 1;
+  // A model file holds a weight per input and target: a few numbers, read whole.
+  static constexpr std::uint64_t kMaxFileBytes = std::uint64_t{512} << 20;
 
   static void DeclareParams(ParamSchema& s) { DeclareEstimatorParams(s); }
 
@@ -93,29 +97,45 @@ class Linear final : public Model {
 
   void DoLoad(const std::filesystem::path& file) override {
     const std::string where = "model file '" + file.string() + "' of [" + section() + "]";
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(ReadTextFile(file));
-    } catch (const nlohmann::json::exception& e) {
-      throw DataError(where + " is not valid JSON: " + e.what());
-    }
+    const nlohmann::json j = ParseJson(ReadTextFile(file, kMaxFileBytes), where);
     try {
       if (j.at("format") != kFormat) {
-        throw DataError(where + " has format '" + j.at("format").dump() + "', expected '" +
+        throw DataError(where + " has format '" + JsonShown(j.at("format")) + "', expected '" +
                         kFormat + "'.");
       }
       if (j.at("version") != kFormatVersion) {
-        throw DataError(where + " has format version " + j.at("version").dump() +
+        throw DataError(where + " has format version " + JsonShown(j.at("version")) +
                         ", this plugin reads version " + std::to_string(kFormatVersion) + ".");
+      }
+      for (const auto& item : j.items()) {
+        const std::string& key = item.key();
+        if (key != "format" && key != "version" && key != "inputs" && key != "targets" &&
+            key != "weights" && key != "bias" && key != "training") {
+          throw DataError(where + " has no key " + Quote(key) +
+                          "; its keys are format, version, inputs, targets, weights, bias, "
+                          "training.");
+        }
       }
       if (j.at("inputs").get<std::vector<std::string>>() != input_names() ||
           j.at("targets").get<std::vector<std::string>>() != targets()) {
-        throw DataError(where + " was trained for inputs " + j.at("inputs").dump() +
-                        " and targets " + j.at("targets").dump() +
+        throw DataError(where + " was trained for inputs " + JsonShown(j.at("inputs")) +
+                        " and targets " + JsonShown(j.at("targets")) +
                         ", which differ from the config's; retrain with `fdi train`.");
       }
-      const auto rows = j.at("weights").get<std::vector<std::vector<double>>>();
-      const auto bias = j.at("bias").get<std::vector<double>>();
+      // Each number a number: get<double>() would read true as 1.
+      const auto numbers = [&](const nlohmann::json& v, const std::string& key) {
+        std::vector<double> out;
+        for (std::size_t i = 0; i < JsonArray(v, key).size(); ++i) {
+          out.push_back(JsonNumber(v[i], key + "[" + std::to_string(i) + "]"));
+        }
+        return out;
+      };
+      std::vector<std::vector<double>> rows;
+      const nlohmann::json& weight_rows = JsonArray(j.at("weights"), "weights");
+      for (std::size_t r = 0; r < weight_rows.size(); ++r) {
+        rows.push_back(numbers(weight_rows[r], "weights[" + std::to_string(r) + "]"));
+      }
+      const auto bias = numbers(j.at("bias"), "bias");
       if (rows.size() != static_cast<std::size_t>(weights_.rows()) ||
           bias.size() != static_cast<std::size_t>(bias_.size())) {
         throw DataError(where + " has " + std::to_string(rows.size()) + " weight rows and " +
@@ -143,6 +163,9 @@ class Linear final : public Model {
       bias_ = b;
     } catch (const nlohmann::json::exception& e) {
       throw DataError(where + " is malformed: " + e.what());
+    } catch (const DataError& e) {
+      if (std::string_view(e.what()).starts_with(where)) throw;
+      throw DataError(where + " is malformed: " + e.what() + ".");
     }
     trained_ = true;
   }

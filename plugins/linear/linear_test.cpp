@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <random>
@@ -400,6 +402,45 @@ TEST(Linear, LoadMissingKeyIsAnError) {
 TEST(Linear, LoadWrongValueTypeIsAnError) {
   const std::string message = LoadError(ModelFile([](auto& j) { j["weights"] = "none"; }));
   EXPECT_THAT(message, HasSubstr("of [model.y] is malformed"));
+}
+
+TEST(Linear, LoadRefusesWhatAStrictReaderRefuses) {
+  struct Case {
+    std::string text;
+    std::string message;  // after "model file 'FILE' of [model.y]"
+  };
+  std::string twice = ModelFile();
+  twice.insert(1, "\"bias\": [0, 0], ");
+  const Case cases[] = {
+      {twice, " is not valid JSON: the key 'bias' is given twice in one object."},
+      {ModelFile([](auto& j) { j["scale"] = 1; }),
+       " has no key 'scale'; its keys are format, version, inputs, targets, weights, bias, "
+       "training."},
+      {ModelFile([](auto& j) { j["weights"][0][1] = true; }),
+       " is malformed: 'weights[0][1]' holds true, not a finite number."},
+      {ModelFile([](auto& j) { j["bias"][0] = "7"; }),
+       " is malformed: 'bias[0]' holds \"7\", not a finite number."},
+      {ModelFile() + std::string(1, '\0') + "trailing",
+       " is not valid JSON: it holds a NUL byte (\\x00) at byte " +
+           std::to_string(ModelFile().size() + 1) + "."},
+  };
+  for (const Case& c : cases) {
+    TempDir dir;
+    WriteText(dir / "m.json", c.text);
+    const auto model = MakeModel();
+    EXPECT_EQ(ErrorOf([&] { model->Load(dir / "m.json"); }),
+              "model file '" + (dir / "m.json").string() + "' of [model.y]" + c.message);
+  }
+}
+
+TEST(Linear, LoadRefusesAFileLargerThanTheLimit) {
+  TempDir dir;
+  WriteText(dir / "m.json", "");
+  std::filesystem::resize_file(dir / "m.json", (std::uint64_t{512} << 20) + 1);  // sparse
+  const auto model = MakeModel();
+  EXPECT_EQ(ErrorOf([&] { model->Load(dir / "m.json"); }),
+            "'" + (dir / "m.json").string() +
+                "' is larger than 512 MiB, the most fdi reads of such a file.");
 }
 
 TEST(Linear, FailedLoadLeavesTheModelUnchanged) {
