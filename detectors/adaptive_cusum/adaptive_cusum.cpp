@@ -132,7 +132,8 @@ class AdaptiveCusum final : public ChangeDetector {
     s.Required("channels", ParamType::kList, "",
                "The input channels watched, one detector each, e.g. theta_m Y_m");
     s.Add("smooth", 10, "samples", "Moving mean of the rate over this many samples (1: none)")
-        .Min(1);
+        .Min(1)
+        .Max(1e7);
     s.Add("threshold", 20.0, "1", "Threshold Th on the decision function g (Th > 0)");
     s.Add("gamma", 0.05, "1", "Gain of s in g while a transient lasts, eq. (16) (0 < gamma <= 1)");
     s.Add("mu1_sigma", 6.0, "1", "Transient rate mu1 = mu0 + mu1_sigma * sigma (> 0)");

@@ -630,11 +630,16 @@ TEST(AdaptiveCusum, BadValuesAreRejectedNamingKeyAndValue) {
   EXPECT_THAT(BuildError("channels = a\nmu1_sigma = 0\n"),
               HasSubstr(who + ": key 'mu1_sigma' = '0' is not valid: expected a number > 0"));
   EXPECT_THAT(BuildError("channels = a\nsmooth = 0\n"),
-              HasSubstr(who + " key 'smooth' = '0' is not valid: expected an integer >= 1"));
+              HasSubstr(who + " key 'smooth' = '0' is not valid: expected an integer in [1, "
+                              "1e+07]"));
   EXPECT_THAT(BuildError("channels = a\nreset = page\n"),
               HasSubstr(who + " key 'reset' = 'page' is not valid: expected one of: zero paper"));
   EXPECT_THAT(BuildError("channels = a\nthreshold = high\n"),
               HasSubstr("key 'threshold' = 'high' is not valid: expected a number"));
+  // The window of `smooth` samples is allocated per channel: bounded like the other windows.
+  EXPECT_THAT(BuildError("channels = a\nsmooth = 10000001\n"),
+              HasSubstr(who + " key 'smooth' = '10000001' is not valid: expected an integer in "
+                              "[1, 1e+07]"));
   // The edges that are valid.
   EXPECT_NO_THROW(MakeGate("channels = a\ngamma = 1\nsmooth = 1\nthreshold = 1e-9\n"));
   EXPECT_NO_THROW(MakeGate("channels = a\nmu0 = 0\nsigma = 1e-9\n"));
