@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "fdi/error.hpp"
@@ -45,9 +46,15 @@ std::optional<double> Double(std::string_view text) {
   }
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(begin, t.data() + t.size(), value);
-  if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(value)) {
+  if (ptr != t.data() + t.size()) return std::nullopt;
+  if (ec == std::errc::result_out_of_range) {
+    // Too small for a double reads as the nearest one (0 or subnormal), as the CSV reader reads
+    // it, so a range check names it; too large is no number.
+    value = std::strtod(t.c_str(), nullptr);
+  } else if (ec != std::errc()) {
     return std::nullopt;
   }
+  if (!std::isfinite(value)) return std::nullopt;
   return value;
 }
 

@@ -78,6 +78,13 @@ TEST(Params, ParseDoubleRejectsInfNanAndOverflow) {
   }
 }
 
+TEST(Params, ParseDoubleReadsUnderflowAsTheNearestDouble) {
+  EXPECT_EQ(parse::Double("1e-400"), 0.0);
+  EXPECT_EQ(parse::Double("-1e-400"), -0.0);
+  EXPECT_EQ(parse::Double("+4.9e-324"), 4.9e-324);
+  EXPECT_TRUE(std::signbit(*parse::Double("-1e-400")));
+}
+
 TEST(Params, ParseDoubleRejectsEmpty) {
   EXPECT_FALSE(parse::Double("").has_value());
   EXPECT_FALSE(parse::Double(" \t\n").has_value());
