@@ -45,6 +45,8 @@ TEST(BenchOutput, ParseShardRefusesAnythingButIOfNWithinItsCount) {
               "--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.")
         << text;
   }
+  EXPECT_EQ(test::ConfigErrorOf([&] { ParseShard(std::string("1/2\0x", 5)); }),
+            "--shard '1/2\\x00x': expected i/N with 1 <= i <= N, e.g. 2/8.");
 }
 
 TEST(BenchOutput, DefaultNamesCountShardsFromOne) {

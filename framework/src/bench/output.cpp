@@ -12,6 +12,7 @@
 #include "fdi/json.hpp"
 #include "fdi/params.hpp"
 #include "fdi/run_folder.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -47,7 +48,7 @@ std::pair<int, int> ParseShard(const std::string& text) {
   const auto i = parse::Int(text.substr(0, slash));
   const auto n = slash == std::string::npos ? std::nullopt : parse::Int(text.substr(slash + 1));
   if (!i || !n || *n < 1 || *i < 1 || *i > *n || *n > kMaxShards) {
-    throw ConfigError("--shard '" + text + "': expected i/N with 1 <= i <= N, e.g. 2/8.");
+    throw ConfigError("--shard " + Quote(text) + ": expected i/N with 1 <= i <= N, e.g. 2/8.");
   }
   return {static_cast<int>(*i) - 1, static_cast<int>(*n)};
 }
