@@ -9,19 +9,13 @@
 #include <cmath>
 
 #include "fdi/io.hpp"
-#include "fdi/json.hpp"
 #include "fdi/plugin.hpp"
-#include "fdi/text.hpp"
+#include "model_file.hpp"
 
 namespace fdi::plugins {
 
 class Linear final : public Model {
  public:
-  static constexpr const char* kFormat = "fdi.linear";
-  static constexpr int kFormatVersion = 1;
-  // A model file holds a weight per input and target: a few numbers, read whole.
-  static constexpr std::uint64_t kMaxFileBytes = std::uint64_t{512} << 20;
-
   static void DeclareParams(ParamSchema& s) { DeclareEstimatorParams(s); }
 
   explicit Linear(const Params& p) : Model(p) {
@@ -77,8 +71,8 @@ class Linear final : public Model {
 
   void DoSave(const std::filesystem::path& file) const override {
     nlohmann::json j;
-    j["format"] = kFormat;
-    j["version"] = kFormatVersion;
+    j["format"] = linear::kModelFormat;
+    j["version"] = linear::kModelFormatVersion;
     j["inputs"] = input_names();
     j["targets"] = targets();
     j["weights"] = nlohmann::json::array();
@@ -97,76 +91,11 @@ class Linear final : public Model {
 
   void DoLoad(const std::filesystem::path& file) override {
     const std::string where = "model file '" + file.string() + "' of [" + section() + "]";
-    const nlohmann::json j = ParseJson(ReadTextFile(file, kMaxFileBytes), where);
-    try {
-      if (j.at("format") != kFormat) {
-        throw DataError(where + " has format '" + JsonShown(j.at("format")) + "', expected '" +
-                        kFormat + "'.");
-      }
-      if (j.at("version") != kFormatVersion) {
-        throw DataError(where + " has format version " + JsonShown(j.at("version")) +
-                        ", this plugin reads version " + std::to_string(kFormatVersion) + ".");
-      }
-      for (const auto& item : j.items()) {
-        const std::string& key = item.key();
-        if (key != "format" && key != "version" && key != "inputs" && key != "targets" &&
-            key != "weights" && key != "bias" && key != "training") {
-          throw DataError(where + " has no key " + Quote(key) +
-                          "; its keys are format, version, inputs, targets, weights, bias, "
-                          "training.");
-        }
-      }
-      if (j.at("inputs").get<std::vector<std::string>>() != input_names() ||
-          j.at("targets").get<std::vector<std::string>>() != targets()) {
-        throw DataError(where + " was trained for inputs " + JsonShown(j.at("inputs")) +
-                        " and targets " + JsonShown(j.at("targets")) +
-                        ", which differ from the config's; retrain with `fdi train`.");
-      }
-      // Each number a number: get<double>() would read true as 1.
-      const auto numbers = [&](const nlohmann::json& v, const std::string& key) {
-        std::vector<double> out;
-        for (std::size_t i = 0; i < JsonArray(v, key).size(); ++i) {
-          out.push_back(JsonNumber(v[i], key + "[" + std::to_string(i) + "]"));
-        }
-        return out;
-      };
-      std::vector<std::vector<double>> rows;
-      const nlohmann::json& weight_rows = JsonArray(j.at("weights"), "weights");
-      for (std::size_t r = 0; r < weight_rows.size(); ++r) {
-        rows.push_back(numbers(weight_rows[r], "weights[" + std::to_string(r) + "]"));
-      }
-      const auto bias = numbers(j.at("bias"), "bias");
-      if (rows.size() != static_cast<std::size_t>(weights_.rows()) ||
-          bias.size() != static_cast<std::size_t>(bias_.size())) {
-        throw DataError(where + " has " + std::to_string(rows.size()) + " weight rows and " +
-                        std::to_string(bias.size()) + " biases; expected " +
-                        std::to_string(weights_.rows()) + " of each.");
-      }
-      // Read into locals: a file that fails a check leaves the model as it was.
-      Eigen::MatrixXd weights(weights_.rows(), weights_.cols());
-      for (std::size_t r = 0; r < rows.size(); ++r) {
-        if (rows[r].size() != static_cast<std::size_t>(weights_.cols())) {
-          throw DataError(where + ": weight row " + std::to_string(r + 1) + " has " +
-                          std::to_string(rows[r].size()) + " values; expected " +
-                          std::to_string(weights_.cols()) + ".");
-        }
-        for (std::size_t c = 0; c < rows[r].size(); ++c) {
-          weights(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
-        }
-      }
-      const Eigen::VectorXd b =
-          Eigen::Map<const Eigen::VectorXd>(bias.data(), static_cast<Eigen::Index>(bias.size()));
-      if (!weights.allFinite() || !b.allFinite()) {
-        throw DataError(where + " holds a non-finite weight.");
-      }
-      weights_ = weights;
-      bias_ = b;
-    } catch (const nlohmann::json::exception& e) {
-      throw DataError(where + " is malformed: " + e.what());
-    } catch (const DataError& e) {
-      if (std::string_view(e.what()).starts_with(where)) throw;
-      throw DataError(where + " is malformed: " + e.what() + ".");
-    }
+    // A file that fails a check leaves the model as it was.
+    linear::ModelFile m = linear::FromJson(ReadTextFile(file, linear::kMaxModelFileBytes), where,
+                                           input_names(), targets());
+    weights_ = std::move(m.weights);
+    bias_ = std::move(m.bias);
     trained_ = true;
   }
 
