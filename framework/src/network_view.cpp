@@ -1,6 +1,8 @@
 // TanhAll instantiates detail::TanhOf on 32- and 64-byte vectors. TanhOf is always inlined, so no
 // such vector crosses a call in a clone without AVX, whatever GCC's ABI note says.
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__clang__)
+#pragma clang diagnostic ignored "-Wpsabi"
+#elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 #include "fdi/network_view.hpp"
