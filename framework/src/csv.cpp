@@ -17,10 +17,17 @@ namespace fdi {
 
 namespace {
 
+// The read and write buffer. A build may choose another size (at least kMaxValueChars): the
+// fuzzer's takes a small one, so that short inputs reach the refills.
+#ifdef FDI_CSV_BUFFER_SIZE
+constexpr std::size_t kBufferSize = FDI_CSV_BUFFER_SIZE;
+#else
 constexpr std::size_t kBufferSize = std::size_t{1} << 20;
+#endif
 // The longest shortest-round-trip double, "-2.2250738585072014e-308", is 24 characters; with
 // the separator a value never needs more than this.
 constexpr std::size_t kMaxValueChars = 32;
+static_assert(kBufferSize >= kMaxValueChars);
 // Field text longer than this is shortened in error messages.
 constexpr std::size_t kMaxQuotedChars = 64;
 
