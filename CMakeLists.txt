@@ -25,6 +25,13 @@ set(FDI_IN_TREE ON)
 include(FdiPlugin)
 include(FdiTesting)
 
+if(FDI_FUZZ)
+  # The harnesses compile the parsers they feed with the fuzzer's instrumentation; nothing else of
+  # the tree is built.
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 if(FDI_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)

@@ -4,6 +4,7 @@ option(FDI_BUILD_TESTS "Build the test suite" ON)
 option(FDI_BUILD_BENCH "Build the benchmarks" ON)
 option(FDI_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(FDI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FDI_FUZZ "Build only the libFuzzer harnesses of fuzz/ (needs Clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
