@@ -183,6 +183,11 @@ FaultSpec Fault(const Line& line, double duration) {
       usage(std::string(label) + " " + Quote(word) +
             " is a range with lo > hi; write it as 'lo..hi'");
     }
+    // A run draws lo + (hi - lo) u, which is not a number when hi - lo overflows.
+    if (read->range && !std::isfinite(read->range->hi - read->range->lo)) {
+      usage(std::string(label) + " '" + word +
+            "' is a range wider than the largest number; its draws would not be finite");
+    }
     return *read;
   };
   if (words.size() < 3) usage("too few fields");

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -739,6 +740,18 @@ TEST(Scenario, MalformedRangesAreRefused) {
   const std::string size = ErrorOfFault("pitch_sensor 800 300 0.1..big");
   EXPECT_THAT(size, HasSubstr("s.ini:3"));
   EXPECT_THAT(size, HasSubstr("SIZE '0.1..big' is not a number or a range 'lo..hi' of them"));
+}
+
+TEST(Scenario, RangeWiderThanTheLargestNumberIsRefused) {
+  // hi - lo overflows: a run would draw an infinite or NaN size.
+  const std::string error = ErrorOfFault("engine_gain 800 300 -1e308..1e308");
+  EXPECT_THAT(error, HasSubstr("s.ini:3: fault = 'engine_gain 800 300 -1e308..1e308'"));
+  EXPECT_THAT(error, HasSubstr("SIZE '-1e308..1e308' is a range wider than the largest number"));
+  const Scenario s = ParseScenario(
+      "duration = 3600\ninitial_lever = 0.5\nfault = engine_gain 800 300 -1e308..7e307\n", "s.ini");
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    EXPECT_TRUE(std::isfinite(s.FaultsOfRun(seed).front().size)) << seed;
+  }
 }
 
 TEST(Scenario, RangesOutsideWhatAFaultTakesAreRefused) {
