@@ -340,6 +340,13 @@ TEST(Linear, LoadInvalidJsonIsAnError) {
   EXPECT_THAT(message, HasSubstr("of [model.y] is not valid JSON"));
 }
 
+TEST(Linear, LoadJsonNestedTooDeepIsAnError) {
+  // nlohmann::json writes values recursively: naming this format, the stack would overflow.
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string message = LoadError("{\"format\": " + deep + "}");
+  EXPECT_THAT(message, HasSubstr("of [model.y] is not valid JSON: it nests deeper than 64 levels"));
+}
+
 TEST(Linear, LoadWrongFormatIsAnError) {
   const std::string message = LoadError(ModelFile([](auto& j) { j["format"] = "fdi.mlp"; }));
   EXPECT_THAT(message, HasSubstr("has format '\"fdi.mlp\"', expected 'fdi.linear'"));
