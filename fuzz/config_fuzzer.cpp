@@ -88,7 +88,7 @@ bool IncludesStayInside(std::string_view text) {
   return true;
 }
 
-// One parameter of every type, two repeatable, one required.
+// A key of every type; one repeatable, one optional, one required.
 const fdi::ParamSchema& Schema() {
   static const fdi::ParamSchema schema = [] {
     fdi::ParamSchema s;
