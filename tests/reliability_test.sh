@@ -140,12 +140,15 @@ interrupted() {
   # A SIGKILL cannot be caught: the next command that writes there removes what it left.
   interrupt KILL 137 out run long.ini -o out/run
   [ -n "$(leftovers out)" ] || fail "SIGKILL left nothing to clean: the test proves nothing"
-  interrupt KILL 137 out simulate long.ini -o out/plant.csv
-  local left; left=$(leftovers out | wc -l)
+  mkdir out/sim
+  interrupt KILL 137 out/sim simulate long.ini -o out/sim/plant.csv
+  [ -n "$(leftovers out/sim)" ] || fail "SIGKILL left nothing to clean: the test proves nothing"
   make_csv 500 short.csv
   chain short.ini short.csv model.json
-  last="run after KILL"; run run short.ini -o out/next; expect 0 "left by an fdi process that was stopped"
-  [ "$(grep -c "left by an fdi process" <<<"$out")" -eq "$left" ] || fail "not every leftover reported: $out"
+  last="run after KILL"; run run short.ini -o out/next
+  expect 0 "removed 'out/run.fdi-partial."
+  last="simulate after KILL"; run simulate short.ini -o out/sim/plant.csv
+  expect 0 "removed 'out/sim/plant.csv.fdi-partial."
   [ -z "$(leftovers out)" ] || fail "the leftovers of SIGKILL stayed: $(leftovers out)"
 }
 

@@ -192,14 +192,16 @@ TEST(ModelFile, NotJsonIsAnError) {
 TEST(ModelFile, JsonNestedTooDeepIsAnError) {
   // nlohmann::json copies and writes values recursively: this deep, the stack would overflow.
   const std::string deep = std::string(100000, '[') + std::string(100000, ']');
-  std::string text = ValidJson().dump();
+  nlohmann::json valid = ValidJson();
+  valid.erase("training");
+  std::string text = valid.dump();
   text.insert(text.size() - 1, ", \"training\": " + deep);
   EXPECT_EQ(ErrorOf([&] { FromJson(text, kWhere); }),
             kWhere + " is not valid JSON: it nests deeper than 64 levels.");
   EXPECT_THAT(ErrorOf([&] { FromJson("{\"format\": " + deep + "}", kWhere); }),
               HasSubstr("nests deeper than 64 levels"));
   // The training record may nest as deep as that.
-  std::string nested = ValidJson().dump();
+  std::string nested = valid.dump();
   nested.insert(nested.size() - 1,
                 ", \"training\": " + std::string(60, '[') + std::string(60, ']'));
   EXPECT_NO_THROW(FromJson(nested, kWhere));
