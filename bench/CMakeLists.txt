@@ -50,3 +50,10 @@ target_include_directories(paper_bench PRIVATE ${PROJECT_SOURCE_DIR}/detectors/l
 
 # The ship's residual bank (examples/ship/isolation.ini) against its plant. See bank_bench.cpp.
 fdi_add_ship_chain_bench(bank_bench PLUGINS ship_propulsion mlp difference two_sided_cusum)
+
+# The time to build a chain against its number of sections, its complexity fitted (see
+# wiring_bench.cpp).
+add_executable(wiring_bench wiring_bench.cpp)
+target_link_libraries(wiring_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
+                      fdi_csv_replay_builtin fdi_difference_builtin)
+target_include_directories(wiring_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -15,8 +15,10 @@ add_library(fdi_fuzz_parsers STATIC
   ${PROJECT_SOURCE_DIR}/framework/src/csv.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/error.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/io.cpp
+  ${PROJECT_SOURCE_DIR}/framework/src/json.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/network_view.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/params.cpp
+  ${PROJECT_SOURCE_DIR}/framework/src/text.cpp
   ${PROJECT_SOURCE_DIR}/plants/ship_propulsion/scenario.cpp
   ${PROJECT_SOURCE_DIR}/plugins/linear/model_file.cpp
   ${PROJECT_SOURCE_DIR}/plugins/mlp/model_file.cpp

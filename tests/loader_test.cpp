@@ -55,6 +55,22 @@ TEST(Loader, MissingPluginListsEachDirectorySearchedAndWhatIsThere) {
   EXPECT_THAT(message, HasSubstr("(install dir)"));
 }
 
+TEST(Loader, APluginIsNamedNeverAPath) {
+  // A library that a path would reach: the name must not get there.
+  test::TempDir dir;
+  fs::create_directories(dir / "libfdi_x" / "sub");
+  fs::copy_file(fs::path(FDI_TEST_PLUGIN_DIR) / "libfdi_thrower.so", dir / "evil.so");
+  const PluginLoader loader({(dir / "libfdi_x" / "sub").string()}, false);
+  for (const std::string name :
+       {"../../evil", "x/../../evil", "/tmp/evil", "thrower.so", "", "a b"}) {
+    const std::string message = ConfigErrorOf([&] { loader.Open(name); });
+    EXPECT_THAT(message, HasSubstr("is not a plugin name: a name is letters, digits and '_'"))
+        << name;
+  }
+  EXPECT_THAT(ConfigErrorOf([&] { loader.Open(std::string("thr\0ower", 8)); }),
+              HasSubstr("plugin 'thr\\x00ower' is not a plugin name"));
+}
+
 TEST(Loader, SearchPathOrderIsCommandLineEnvironmentInstallBuild) {
   ::setenv("FDI_PLUGIN_PATH", "/env/a:/env/b", 1);
   const PluginLoader loader({"/cli/a:/cli/b"}, true);

@@ -102,7 +102,7 @@ ScannedText ScanLines(std::string_view text, const std::string& name) {
         if (scan.section_order.size() == Config::kMaxSections) {
           throw ConfigError(where + ": [" + section + "] is a section beyond the " +
                             std::to_string(Config::kMaxSections) +
-                            " a config may have; split the config.");
+                            " a config file may have; split it in two (`[config] include`).");
         }
         scan.section_lines[section] = number;
         scan.section_order.push_back(section);

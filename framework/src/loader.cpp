@@ -17,6 +17,7 @@
 
 #include "elf_check.hpp"
 #include "fdi/error.hpp"
+#include "fdi/text.hpp"
 
 namespace fdi {
 
@@ -280,6 +281,15 @@ fs::path PluginLoader::Find(std::string_view name) const {
 std::shared_ptr<const Plugin> PluginLoader::Open(std::string_view name, const Role* expected,
                                                  std::string_view context) const {
   const std::string who = context.empty() ? "" : std::string(context) + ": ";
+  // A name, never a path: a config cannot point the loader at a file of its choosing.
+  const bool word = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  });
+  if (!word) {
+    throw ConfigError(who + "plugin " + Quote(name) +
+                      " is not a plugin name: a name is letters, digits and '_' (the library "
+                      "libfdi_NAME.so on the plugin search path), never a path.");
+  }
   std::shared_ptr<const Plugin> plugin;
   {
     std::lock_guard lock(mutex_);
