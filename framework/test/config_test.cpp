@@ -228,8 +228,8 @@ TEST(Config, FromTextRefusesMoreSectionsThanItsLimit) {
   for (std::size_t i = 0; i < Config::kMaxSections; ++i) text += "[s" + std::to_string(i) + "]\n";
   EXPECT_EQ(Parse(text + "[s0]\n").sections().size(), Config::kMaxSections);
   EXPECT_EQ(ConfigErrorOf([&] { Parse(text + "[one.more]\n"); }),
-            "chain.ini:1001: [one.more] is a section beyond the 1000 a config may have; split the "
-            "config.");
+            "chain.ini:1001: [one.more] is a section beyond the 1000 a config file may have; split "
+            "it in two (`[config] include`).");
 }
 
 TEST(Config, FromTextRefusesMoreKeysInASectionThanItsLimit) {
