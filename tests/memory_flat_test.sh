@@ -6,10 +6,7 @@ set -euo pipefail
 fdi=$1 peak=$2 work=$3 long=${4:-2000000}
 short=100000
 rm -rf "$work" && mkdir -p "$work"
-make_csv() {  # samples file: u a staircase, y = 2u + 1 + a small deterministic ripple
-  awk -v n="$1" 'BEGIN { print "t,u,y"; for (k = 0; k < n; k++) { u = int(k / 200) % 7;
-    printf "%d,%d,%.6f\n", k, u, 2 * u + 1 + 0.01 * ((k * 7919) % 13 - 6) } }' > "$2"
-}
+. "$(dirname "$0")/support/synthetic_csv.sh"
 make_csv 5000 "$work/train.csv"
 make_csv $short "$work/short.csv"
 make_csv "$long" "$work/long.csv"

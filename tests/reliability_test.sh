@@ -10,6 +10,7 @@
 #   errors       errors name file and line, and a bad input file exits 2
 set -euo pipefail
 class=$1 fdi=$2 work=$3 plugin_dir=${4:-}
+. "$(dirname "$0")/support/synthetic_csv.sh"
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -22,10 +23,6 @@ expect() {  # STATUS TEXT: the last run exited STATUS and said TEXT
 digest() { find "$@" -type f -print0 | sort -z | xargs -0 sha256sum; }
 leftovers() { find "${1:-.}" -name '*.fdi-partial.*' -o -name '*.fdi-tmp.*' -o -name '*.fdi-old.*'; }
 
-make_csv() {  # SAMPLES FILE: u a staircase, y = 2u + 1 with a small deterministic ripple
-  awk -v n="$1" 'BEGIN { print "t,u,y"; for (k = 0; k < n; k++) { u = int(k / 200) % 7;
-    printf "%d,%d,%.6f\n", k, u, 2 * u + 1 + 0.01 * ((k * 7919) % 13 - 6) } }' > "$2"
-}
 chain() {  # FILE DATA MODEL_FILE: a trained linear chain replaying DATA
   cat > "$1" <<INI
 [plant]

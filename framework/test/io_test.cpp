@@ -448,18 +448,6 @@ TEST(Io, RunFolderAcceptsTargetWithTrailingSeparator) {
   EXPECT_EQ(ReadText(dir / "run/a.txt"), "a");
 }
 
-}  // namespace
-}  // namespace fdi
-
-namespace fdi {
-namespace {
-
-namespace fs = std::filesystem;
-using ::fdi::test::ReadText;
-using ::fdi::test::TempDir;
-using ::fdi::test::WriteText;
-using ::testing::HasSubstr;
-
 // The id of a process that ran and is gone (a child that exited and was reaped).
 pid_t GonePid() {
   const pid_t child = ::fork();
