@@ -218,7 +218,7 @@ int Simulate(const std::vector<std::string>& args) {
   options.add_options()("output,o", po::value<std::string>()->default_value("plant.csv"),
                         "CSV file to write")("seed", po::value<std::uint64_t>(),
                                              "seed (default: [run] seed)")(
-      "force", "replace an existing output file");
+      "force", "replace an existing CSV of the same columns (an earlier simulate's output)");
   const auto cmd = ParseConfigCommand(args, options, "fdi simulate CONFIG [-o FILE] [--seed N]",
                                       "Runs the [plant] alone and writes t and every plant "
                                       "channel (measured, references, ground truth) to CSV.");
@@ -257,7 +257,7 @@ int Run(const std::vector<std::string>& args) {
   options.add_options()("output,o", po::value<std::string>(),
                         "run folder (default: runs/<config name>)")(
       "seed", po::value<std::uint64_t>(), "seed (default: [run] seed)")(
-      "force", "replace an existing run folder");
+      "force", "replace an existing run folder that fdi wrote");
   const auto cmd = ParseConfigCommand(args, options, "fdi run CONFIG [-o DIR] [--seed N] [--force]",
                                       "Runs the whole chain and writes the run folder: "
                                       "traces.csv, events.csv, summary.json, config.ini. Prints "
@@ -286,7 +286,8 @@ int Merge(const std::vector<std::string>& args) {
   po::options_description options("options");
   options.add_options()("help,h", "describe this command")(
       "output,o", po::value<std::string>()->default_value(""),
-      "report folder (default: runs/<campaign name>)")("force", "replace an existing folder")(
+      "report folder (default: runs/<campaign name>)")("force",
+                                                       "replace an existing folder that fdi wrote")(
       "shards", po::value<std::vector<std::string>>(), "shard files");
   po::positional_options_description positional;
   positional.add("shards", -1);
@@ -330,7 +331,7 @@ po::options_description BenchCommandOptions() {
       "`fdi bench merge`")("output,o", po::value<std::string>(),
                            "report folder (campaign default: runs/<name>), or the shard file "
                            "(default: <name>.shard-i-of-N.json)")(
-      "force", "replace an existing report folder or shard file")(
+      "force", "replace an existing report folder or shard file that fdi wrote")(
       "seeds", po::value<std::string>(),
       "configs only: seeds to run each chain with (default 1-5)")(
       "variant", po::value<std::vector<std::string>>(),

@@ -55,7 +55,6 @@ void RunFolder::Commit() {
   FDI_DEMAND(!committed_, "a run folder is committed once");
   std::error_code ec;
   fs::path old;
-  std::unique_ptr<Temporary> moved_aside;
   if (fs::exists(target_, ec)) {
     if (!force_) {
       committed_ = true;  // keep the staging folder: it holds the results
@@ -69,8 +68,9 @@ void RunFolder::Commit() {
                      "' appeared while the run went on and is not " + kNotOurs +
                      "; the results stay in '" + staging_.string() + "'.");
     }
+    // Not a Temporary: stopped between the two renames, the old folder stays (the next command
+    // that writes here removes it) rather than going with the new one.
     old = Sibling(target_, "old");
-    moved_aside = std::make_unique<Temporary>(old);
     fs::remove_all(old, ec);
     fs::rename(target_, old, ec);
     if (ec) {
