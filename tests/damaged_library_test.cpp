@@ -37,15 +37,6 @@ using ::testing::Not;
 
 const fs::path kIntact = fs::path(FDI_SHIPPED_PLUGIN_DIR) / "libfdi_linear.so";
 
-bool Mapped(const std::string& library_file) {
-  std::ifstream maps("/proc/self/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    if (line.find(library_file) != std::string::npos) return true;
-  }
-  return false;
-}
-
 // `bytes` written to `file`, readable by all and writable by its owner only (the loader refuses
 // a library others may write, whatever the umask).
 void WriteLibrary(const fs::path& file, const std::string& bytes) {
@@ -239,9 +230,9 @@ TEST(DamagedLibrary, TheIntactCopyLoadsAndIsMappedFromItsFile) {
     EXPECT_EQ(plugin->name(), "linear");
     EXPECT_EQ(plugin->role(), Role::kModel);
     EXPECT_EQ(plugin->file(), copy);
-    EXPECT_TRUE(Mapped(copy.string()));
+    EXPECT_TRUE(test::Mapped(copy.string()));
   }
-  EXPECT_FALSE(Mapped(copy.string()));
+  EXPECT_FALSE(test::Mapped(copy.string()));
 }
 
 TEST(DamagedLibrary, ALibraryReplacedAfterListingIsCheckedAsItIsWhenOpened) {

@@ -27,15 +27,6 @@ PluginLoader TestLoader() {
   return PluginLoader({FDI_TEST_PLUGIN_DIR, FDI_SHIPPED_PLUGIN_DIR}, /*use_environment=*/false);
 }
 
-bool Mapped(const std::string& library_file) {
-  std::ifstream maps("/proc/self/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    if (line.find(library_file) != std::string::npos) return true;
-  }
-  return false;
-}
-
 // A chain over a small CSV: u and y, y = u.
 std::unique_ptr<Chain> BuildChain(const test::TempDir& dir, const std::string& stages) {
   test::WriteText(dir / "data.csv", "t,u,y\n0,1,1\n1,2,2\n2,3,3\n3,4,4\n4,5,5\n5,6,6\n");
@@ -165,12 +156,12 @@ TEST(Loader, ExceptionInAConstructorNamesSectionAndPlugin) {
 
 TEST(Loader, LibraryIsUnmappedAfterTheLastInstanceDies) {
   const std::string file = std::string(FDI_TEST_PLUGIN_DIR) + "/libfdi_thrower.so";
-  ASSERT_FALSE(Mapped(file));
+  ASSERT_FALSE(test::Mapped(file));
   Instance<Stage> first, second;
   {
     const PluginLoader loader = TestLoader();
     const auto plugin = loader.Open("thrower");
-    ASSERT_TRUE(Mapped(file));
+    ASSERT_TRUE(test::Mapped(file));
     const ParamSchema& schema = plugin->schema();
     const Params params("residual.a", "thrower", &schema,
                         {{"input", {"u"}}, {"at", {"3"}}, {"in_constructor", {"false"}}});
@@ -178,11 +169,11 @@ TEST(Loader, LibraryIsUnmappedAfterTheLastInstanceDies) {
     second = plugin->Create(params);
   }
   // Loader and plugin are gone: the instances alone keep the library.
-  EXPECT_TRUE(Mapped(file));
+  EXPECT_TRUE(test::Mapped(file));
   first.reset();
-  EXPECT_TRUE(Mapped(file)) << "the second instance still needs the code";
+  EXPECT_TRUE(test::Mapped(file)) << "the second instance still needs the code";
   second.reset();
-  EXPECT_FALSE(Mapped(file)) << "the last instance took the library with it";
+  EXPECT_FALSE(test::Mapped(file)) << "the last instance took the library with it";
 }
 
 TEST(Loader, ChainKeepsLibrariesUntilItDies) {
@@ -191,10 +182,10 @@ TEST(Loader, ChainKeepsLibrariesUntilItDies) {
   {
     auto chain = BuildChain(
         dir, "[residual.r]\nplugin = difference\nmeasured = y\nestimate = u\noutput = r\n");
-    EXPECT_TRUE(Mapped(file));
+    EXPECT_TRUE(test::Mapped(file));
     chain->Run(1);
   }
-  EXPECT_FALSE(Mapped(file));
+  EXPECT_FALSE(test::Mapped(file));
 }
 
 TEST(Loader, RefusesALibraryWritableByOthers) {

@@ -30,6 +30,16 @@ inline void WriteText(const std::filesystem::path& file, const std::string& text
   out << text;
 }
 
+// Whether a file of this path is mapped into this process (a loaded library).
+inline bool Mapped(const std::string& library_file) {
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    if (line.find(library_file) != std::string::npos) return true;
+  }
+  return false;
+}
+
 inline std::string ReadText(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
