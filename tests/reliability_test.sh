@@ -147,6 +147,11 @@ interrupted() {
   last="simulate after KILL"; run simulate short.ini -o out/sim/plant.csv
   expect 0 "removed 'out/sim/plant.csv.fdi-partial."
   [ -z "$(leftovers out)" ] || fail "the leftovers of SIGKILL stayed: $(leftovers out)"
+  # A reader that goes away ends the output to it, not the command.
+  set +e; "$fdi" run short.ini -o out/piped 2>/dev/null | true; status=${PIPESTATUS[0]}; set -e
+  [ "$status" -eq 0 ] || fail "fdi run into a closed pipe exited $status"
+  [ -f out/piped/summary.json ] || fail "fdi run into a closed pipe did not write its run folder"
+  [ -z "$(leftovers out)" ] || fail "fdi run into a closed pipe left $(leftovers out)"
 }
 
 plugins() {

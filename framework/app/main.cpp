@@ -15,6 +15,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <thread>
@@ -406,7 +407,10 @@ int Bench(const std::vector<std::string>& args) {
 
 // SIGINT, SIGTERM and SIGHUP are blocked in every thread and taken by one that waits for them:
 // it removes what the command had begun to write (fdi::RemoveTemporaries) and exits 128 + N.
+// SIGPIPE is ignored: a reader that goes away (`fdi bench ... | head`) ends the output to it, not
+// the command, which still writes its files whole.
 void HandleStopSignals(const std::string& command) {
+  std::signal(SIGPIPE, SIG_IGN);
   static sigset_t stops;
   sigemptyset(&stops);
   for (const int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, s);
