@@ -198,6 +198,8 @@ errors() {
   chain d.ini bad.csv model.json
   { head -n 1000 train.csv; echo "999,nan,1"; } > bad.csv
   last=train; run train d.ini; expect 0
+  last="--seed -1"; run simulate d.ini --seed -1 -o wrapped.csv; expect 2 "'-1' is not a seed"
+  [ ! -e wrapped.csv ] || fail "a negative seed was taken"
   last="run on a bad CSV"; run run d.ini -o bad_run; expect 2 "bad.csv:1001"
   [ ! -e bad_run ] || fail "a failed run left its folder"
 }

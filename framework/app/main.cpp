@@ -166,6 +166,16 @@ std::optional<ConfigCommand> ParseConfigCommand(const std::vector<std::string>& 
   return ConfigCommand{std::move(p), std::move(file)};
 }
 
+// The value of --seed: one seed, a whole number from 0 (not "-1", which would wrap around).
+std::uint64_t SeedOption(const po::variables_map& vm) {
+  const std::string text = vm["seed"].as<std::string>();
+  const auto seeds = fdi::ParseSeeds(text, "--seed");
+  if (seeds.size() != 1) {
+    throw fdi::ConfigError("--seed '" + text + "': expected one seed, a whole number from 0.");
+  }
+  return seeds.front();
+}
+
 // The command's config with its --set overrides, built into a chain.
 std::unique_ptr<fdi::Chain> BuildChain(const ConfigCommand& cmd, const fdi::PluginLoader& loader) {
   fdi::Config config = fdi::Config::FromFile(cmd.config_file);
@@ -217,7 +227,7 @@ int Check(const std::vector<std::string>& args) {
 int Simulate(const std::vector<std::string>& args) {
   auto options = CommonOptions();
   options.add_options()("output,o", po::value<std::string>()->default_value("plant.csv"),
-                        "CSV file to write")("seed", po::value<std::uint64_t>(),
+                        "CSV file to write")("seed", po::value<std::string>(),
                                              "seed (default: [run] seed)")(
       "force", "replace an existing CSV of the same columns (an earlier simulate's output)");
   const auto cmd = ParseConfigCommand(args, options, "fdi simulate CONFIG [-o FILE] [--seed N]",
@@ -227,8 +237,7 @@ int Simulate(const std::vector<std::string>& args) {
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
   const auto chain = BuildChain(*cmd, loader);
-  const std::uint64_t seed =
-      vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
+  const std::uint64_t seed = vm.count("seed") ? SeedOption(vm) : chain->default_seed();
   const std::string file = vm["output"].as<std::string>();
   const auto n =
       fdi::SimulateToCsv(chain->plant(), file, vm.count("force") > 0, seed, chain->input_files());
@@ -257,7 +266,7 @@ int Run(const std::vector<std::string>& args) {
   auto options = CommonOptions();
   options.add_options()("output,o", po::value<std::string>(),
                         "run folder (default: runs/<config name>)")(
-      "seed", po::value<std::uint64_t>(), "seed (default: [run] seed)")(
+      "seed", po::value<std::string>(), "seed (default: [run] seed)")(
       "force", "replace an existing run folder that fdi wrote");
   const auto cmd = ParseConfigCommand(args, options, "fdi run CONFIG [-o DIR] [--seed N] [--force]",
                                       "Runs the whole chain and writes the run folder: "
@@ -267,8 +276,7 @@ int Run(const std::vector<std::string>& args) {
   const auto& vm = cmd->parsed.vm;
   const fdi::PluginLoader loader(Strings(vm, "plugin-path"));
   const auto chain = BuildChain(*cmd, loader);
-  const std::uint64_t seed =
-      vm.count("seed") ? vm["seed"].as<std::uint64_t>() : chain->default_seed();
+  const std::uint64_t seed = vm.count("seed") ? SeedOption(vm) : chain->default_seed();
   const fs::path folder = vm.count("output") ? fs::path(vm["output"].as<std::string>())
                                              : fs::path("runs") / fs::path(cmd->config_file).stem();
   const fdi::RunResult result = fdi::RunToFolder(*chain, folder, vm.count("force") > 0, seed);
