@@ -98,6 +98,14 @@ user_data() {
   last="simulate -o out.csv --force"; run simulate mine/chain.ini -o out.csv --force; expect 0
   [ "$(digest mine)" = "$before" ] || fail "a refused command changed the user's files"
   [ -z "$(leftovers .)" ] || fail "left: $(leftovers .)"
+  # A file the disk cannot hold is not begun: 1e11 samples of the ship.
+  printf '[plant]\nplugin = ship_propulsion\nscenario = big.ini\n[scenario]\nduration = 1e11\n' > big.ini
+  printf 'sample_period = 1.0\nseed = 1\nmode = combinator\ninitial_lever = 0.7\n' >> big.ini
+  # (At most 100 MB in any case, should the check fail: ulimit -f.)
+  last="simulate 1e11 samples"; set +e; out=$(ulimit -f 100000; "$fdi" simulate big.ini -o big.csv 2>&1)
+  status=$?; set -e
+  expect 1 "Not enough free space for 'big.csv': the other 99999999000 samples of"
+  [ ! -e big.csv ] && [ -z "$(leftovers .)" ] || fail "a refused simulate left a file"
 }
 
 # Starts `fdi ARGS...` in the background, waits until it has begun writing (a temporary name

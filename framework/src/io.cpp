@@ -69,11 +69,13 @@ Temporaries& Registry() {
   return *registry;
 }
 
+// `p` absolute, with the links of its existing part resolved (a relative path that does not
+// exist yet is taken from the current folder, not left relative).
 fs::path Absolute(const fs::path& p) {
   std::error_code ec;
-  fs::path a = fs::weakly_canonical(p, ec);
-  if (ec) a = fs::absolute(p, ec).lexically_normal();
-  return a;
+  const fs::path absolute = fs::absolute(p, ec).lexically_normal();
+  fs::path a = fs::weakly_canonical(absolute, ec);
+  return ec ? absolute : a;
 }
 
 bool Inside(const fs::path& file, const fs::path& folder) {

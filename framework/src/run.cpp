@@ -113,7 +113,7 @@ std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::
         const double per_row = static_cast<double>(csv.bytes()) / static_cast<double>(kMeasured);
         // The rows to come, with a tenth more: later values may print longer.
         const double rest = 1.1 * per_row * static_cast<double>(expected - kMeasured);
-        CheckFreeSpace(partial, static_cast<std::uintmax_t>(rest),
+        CheckFreeSpace(file, static_cast<std::uintmax_t>(rest),
                        "the other " + std::to_string(expected - kMeasured) + " samples of " +
                            std::to_string(header.size()) + " columns");
       }

@@ -546,6 +546,13 @@ TEST(Io, SameFileSeesThroughSpellingsAndLinks) {
   EXPECT_FALSE(SameFile(dir / "a.csv", dir / "new.json"));
   WriteText(dir / "b.csv", "t\n");
   EXPECT_FALSE(SameFile(dir / "a.csv", dir / "b.csv"));
+  // A relative path is taken from the current folder, also when nothing of it exists yet.
+  const fs::path before = fs::current_path();
+  fs::current_path(dir.path());
+  EXPECT_TRUE(SameFile("new.json", dir / "new.json"));
+  EXPECT_TRUE(SameFile("soft.csv", dir / "hard.csv"));
+  EXPECT_FALSE(SameFile("new.json", dir / "sub/new.json"));
+  fs::current_path(before);
 }
 
 TEST(Io, RefuseInputNamesTheInputAndWhatNamesIt) {
@@ -612,6 +619,11 @@ TEST(Io, CheckFreeSpaceRefusesMoreThanTheDiskHolds) {
                                     "': 1e12 samples need about "));
     EXPECT_THAT(e.what(), HasSubstr(" MB free."));
   }
+  // A file named relative to the current folder, which does not exist yet.
+  const fs::path before = fs::current_path();
+  fs::current_path(dir.path());
+  EXPECT_THROW(CheckFreeSpace("plant.csv", available + (std::uintmax_t{1} << 40), "x"), RunError);
+  fs::current_path(before);
 }
 
 }  // namespace
