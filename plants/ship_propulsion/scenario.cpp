@@ -42,6 +42,15 @@ const std::vector<std::pair<std::string, double>>& KnownFaults() {
   return faults;
 }
 
+const std::vector<std::pair<std::string, std::string>>& DriftParameters() {
+  static const std::vector<std::pair<std::string, std::string>> parameters = {
+      {"k_r", "hull resistance coefficient k_R (fouling: up)"},
+      {"k_t", "propeller thrust coefficient K_T (blade roughness: down)"},
+      {"k_q", "propeller torque coefficient K_Q (blade roughness: up)"},
+      {"k_y", "engine torque per fuel index K_y (wear: down)"}};
+  return parameters;
+}
+
 std::vector<Profile::Step> Profile::Draw(std::mt19937_64& rng, double duration) const {
   if (!random) return steps;
   const auto uniform = [&](double lo, double hi) { return Uniform(rng, lo, hi); };
@@ -72,7 +81,8 @@ const char* const kKeys[] = {"duration",
                              "shaft_speed_levels",
                              "dwell",
                              "fault",
-                             "faults_per_run"};
+                             "faults_per_run",
+                             "drift"};
 
 struct Line {
   std::string value;
@@ -257,11 +267,65 @@ FaultSpec Fault(const Line& line, double duration) {
   return f;
 }
 
+// One `drift =` line of a scenario lasting `duration` seconds.
+DriftSpec Drift(const Line& line, double duration) {
+  const auto words = parse::Words(line.value);
+  DriftSpec d;
+  d.origin = line.where;
+  const auto usage = [&](const std::string& why) {
+    Fail(line.where, "drift = " + Quote(line.value) + ": " + why +
+                         " (write drift = PARAMETER START DURATION CHANGE, CHANGE relative: "
+                         "drift = k_r 0 36000 0.25 is the hull resistance up 25 % over 10 h; "
+                         "START, DURATION and CHANGE may be ranges lo..hi, drawn per run).");
+  };
+  const auto field = [&](const char* label, const std::string& word, const std::string& what,
+                         const auto& valid) {
+    const auto read = ReadField(word);
+    if (!read || !valid(read->value) || (read->range && !valid(read->range->hi))) {
+      usage(std::string(label) + " " + Quote(word) + " is not " + what +
+            " or a range 'lo..hi' of them");
+    }
+    if (read->range && !(read->range->lo <= read->range->hi)) {
+      usage(std::string(label) + " " + Quote(word) +
+            " is a range with lo > hi; write it as 'lo..hi'");
+    }
+    if (read->range && !std::isfinite(read->range->hi - read->range->lo)) {
+      usage(std::string(label) + " " + Quote(word) +
+            " is a range wider than the largest number; its draws would not be finite");
+    }
+    return *read;
+  };
+  if (words.size() != 4) usage(words.size() < 4 ? "too few fields" : "too many fields");
+  d.parameter = words[0];
+  const auto& known = DriftParameters();
+  if (std::none_of(known.begin(), known.end(),
+                   [&](const auto& k) { return k.first == d.parameter; })) {
+    std::string names;
+    for (const auto& k : known) names += " " + k.first;
+    usage("unknown parameter " + Quote(d.parameter) + "; a drift changes one of:" + names);
+  }
+  const Field start = field("START", words[1], "a time >= 0", [&](double v) {
+    return v >= 0.0 && v < duration;
+  });
+  const Field length = field("DURATION", words[2], "a time > 0",
+                             [](double v) { return v > 0.0 && std::isfinite(v); });
+  // The parameter must stay positive: a change of -100 % or less would stop the plant.
+  const Field change = field("CHANGE", words[3], "a relative change > -1 (-0.05 is -5 %)",
+                             [](double v) { return v > -1.0 && v <= 100.0; });
+  d.start = start.value;
+  d.start_range = start.range;
+  d.duration = length.value;
+  d.duration_range = length.range;
+  d.change = change.value;
+  d.change_range = change.range;
+  return d;
+}
+
 }  // namespace
 
 Scenario ParseScenario(std::string_view text, const std::string& name) {
   std::map<std::string, Line> lines;
-  std::vector<Line> faults;
+  std::vector<Line> faults, drifts;
   std::istringstream in{std::string(StripBom(text))};
   std::string raw;
   int number = 0;
@@ -311,6 +375,14 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
                         " a scenario may have.");
       }
       faults.push_back(entry);
+      continue;
+    }
+    if (key == "drift") {
+      if (drifts.size() == kMaxFaultLines) {
+        Fail(where, "a drift = line beyond the " + std::to_string(kMaxFaultLines) +
+                        " a scenario may have.");
+      }
+      drifts.push_back(entry);
       continue;
     }
     if (lines.contains(key)) {
@@ -443,6 +515,7 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
     stray("lever_dwell", s.lever.random, "lever");
   }
   for (const auto& line : faults) s.faults.push_back(Fault(line, s.duration));
+  for (const auto& line : drifts) s.drifts.push_back(Drift(line, s.duration));
   if (has("faults_per_run")) {
     const Line& line = lines["faults_per_run"];
     const auto n = parse::Int(line.value);
@@ -459,6 +532,22 @@ Scenario ParseScenario(std::string_view text, const std::string& name) {
     s.faults_per_run = static_cast<std::size_t>(*n);
   }
   return s;
+}
+
+std::vector<DriftSpec> Scenario::DriftsOfRun(std::uint64_t run_seed) const {
+  std::uint64_t draw_seed = RunSeed(seed, run_seed) ^ 0x632be59bd9b4e019ULL;
+  std::mt19937_64 rng(SplitMix(draw_seed));
+  std::vector<DriftSpec> drawn = drifts;
+  for (DriftSpec& d : drawn) {
+    const auto draw = [&](std::optional<Range>& range, double& value) {
+      if (range) value = Uniform(rng, range->lo, range->hi);
+      range.reset();
+    };
+    draw(d.start_range, d.start);
+    draw(d.duration_range, d.duration);
+    draw(d.change_range, d.change);
+  }
+  return drawn;
 }
 
 std::vector<FaultSpec> Scenario::FaultsOfRun(std::uint64_t run_seed) const {

@@ -50,6 +50,24 @@ struct FaultSpec {
   std::string origin;           // "file:line"
 };
 
+/// One `drift =` line: a plant parameter that changes slowly, linearly by the relative `change`
+/// from `start` over `duration` seconds, and holds its new value after. Ranges as for faults.
+struct DriftSpec {
+  std::string parameter;  // one of DriftParameters()
+  double start = 0.0;
+  double duration = 0.0;
+  double change = 0.0;  // relative: 0.25 is +25 %
+  std::optional<Range> start_range, duration_range, change_range;
+  std::string origin;  // "file:line"
+
+  /// The parameter's factor on its nominal value at time t: 1 + change * clamp((t - start) /
+  /// duration, 0, 1).
+  double FactorAt(double t) const {
+    const double x = (t - start) / duration;
+    return 1.0 + change * (x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : x);
+  }
+};
+
 struct Scenario {
   std::string name;
   double duration = 0.0;
@@ -60,6 +78,7 @@ struct Scenario {
   Profile lever, pitch, shaft_speed;
   std::vector<FaultSpec> faults;
   std::optional<std::size_t> faults_per_run;  // unset: every fault line is active in every run
+  std::vector<DriftSpec> drifts;
 
   /// The faults of the run with seed `run_seed`, in the order of their lines, each with its
   /// ranges and sign drawn (the ranges of the copies are unset): first each line's values, in
@@ -68,7 +87,14 @@ struct Scenario {
   /// do not depend on the noise or the staircases. Without ranges, signs or `faults_per_run` it
   /// returns `faults` unchanged.
   std::vector<FaultSpec> FaultsOfRun(std::uint64_t run_seed) const;
+  /// The drifts of the run with seed `run_seed`, each with its ranges drawn (in line order:
+  /// start, duration, change), from a generator of their own, so that adding a drift line moves
+  /// neither the faults, the noise nor the staircases of a run.
+  std::vector<DriftSpec> DriftsOfRun(std::uint64_t run_seed) const;
 };
+
+/// The parameters a `drift =` line may name, with what they are.
+const std::vector<std::pair<std::string, std::string>>& DriftParameters();
 
 /// Limits of a scenario file (docs/input-formats.md): its size, a line, its fault = lines, the
 /// samples of a run (duration / sample_period) and the levels of a random staircase (duration

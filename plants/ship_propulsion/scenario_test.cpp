@@ -904,5 +904,93 @@ TEST(Scenario, MessagesShowLongValuesCut) {
                        "...' is not a number in [1e-09, 1e+12].");
 }
 
+TEST(Scenario, ReadsDriftLines) {
+  const Scenario s = ParseScenario(
+      "duration = 36000\ninitial_lever = 0.5\ndrift = k_r 0 36000 0.25\n"
+      "drift = k_y 1000..2000 20000 -0.05..-0.02\n",
+      "s.ini");
+  ASSERT_EQ(s.drifts.size(), 2u);
+  EXPECT_EQ(s.drifts[0].parameter, "k_r");
+  EXPECT_EQ(s.drifts[0].duration, 36000.0);
+  EXPECT_EQ(s.drifts[0].change, 0.25);
+  EXPECT_EQ(s.drifts[0].origin, "s.ini:3");
+  EXPECT_FALSE(s.drifts[0].start_range);
+  ASSERT_TRUE(s.drifts[1].start_range && s.drifts[1].change_range);
+  EXPECT_EQ(s.drifts[1].change_range->lo, -0.05);
+  EXPECT_EQ(s.drifts[1].change_range->hi, -0.02);
+}
+
+TEST(Scenario, ADriftIsLinearFromItsStartOverItsDurationAndHeldAfter) {
+  DriftSpec d;
+  d.start = 100;
+  d.duration = 1000;
+  d.change = 0.25;
+  EXPECT_EQ(d.FactorAt(0), 1.0);
+  EXPECT_EQ(d.FactorAt(100), 1.0);
+  EXPECT_DOUBLE_EQ(d.FactorAt(600), 1.125);
+  EXPECT_DOUBLE_EQ(d.FactorAt(1100), 1.25);
+  EXPECT_DOUBLE_EQ(d.FactorAt(1e9), 1.25);
+}
+
+TEST(Scenario, BadDriftLinesAreRefusedNamingTheLine) {
+  const std::string head = "duration = 1000\ninitial_lever = 0.5\n";
+  EXPECT_THAT(ErrorOfScenario(head + "drift = hull 0 100 0.1\n"),
+              HasSubstr("s.ini:3: drift = 'hull 0 100 0.1': unknown parameter 'hull'; a drift "
+                        "changes one of: k_r k_t k_q k_y"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 100\n"), HasSubstr("too few fields"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 100 0.1 0.2\n"), HasSubstr("too many fields"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 100 -1\n"),
+              HasSubstr("CHANGE '-1' is not a relative change > -1"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 100 -2..0.1\n"),
+              HasSubstr("CHANGE '-2..0.1' is not a relative change > -1"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 0 0.1\n"),
+              HasSubstr("DURATION '0' is not a time > 0"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 1000 10 0.1\n"),
+              HasSubstr("START '1000' is not a time >= 0"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0..2000 10 0.1\n"),
+              HasSubstr("START '0..2000' is not a time >= 0"));
+  EXPECT_THAT(ErrorOfScenario(head + "drift = k_r 0 10 0.2..0.1\n"),
+              HasSubstr("is a range with lo > hi"));
+}
+
+TEST(Scenario, DriftRangesAreDrawnPerRunWithinThemAndRepeatWithTheSeed) {
+  const Scenario s = ParseScenario(
+      "duration = 36000\ninitial_lever = 0.5\ndrift = k_r 0..1000 20000..30000 0.1..0.3\n",
+      "s.ini");
+  double lo = 1.0, hi = 0.0;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const auto d = s.DriftsOfRun(seed);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_FALSE(d[0].change_range);
+    ASSERT_GE(d[0].start, 0.0);
+    ASSERT_LT(d[0].start, 1000.0);
+    ASSERT_GE(d[0].duration, 20000.0);
+    ASSERT_LT(d[0].duration, 30000.0);
+    lo = std::min(lo, d[0].change);
+    hi = std::max(hi, d[0].change);
+    EXPECT_EQ(s.DriftsOfRun(seed)[0].change, d[0].change);
+  }
+  // 200 uniform draws cover most of [0.1, 0.3].
+  EXPECT_LT(lo, 0.11);
+  EXPECT_GT(hi, 0.29);
+}
+
+TEST(Scenario, DriftLinesDoNotMoveTheFaultsARunDraws) {
+  const std::string faults =
+      "duration = 36000\ninitial_lever = 0.5\nfault = engine_gain 100..20000 500..900 "
+      "-0.3..-0.1\nfault = pitch_leak 100..20000 500 0.01\nfaults_per_run = 1\n";
+  const Scenario plain = ParseScenario(faults, "s.ini");
+  const Scenario drifting = ParseScenario(faults + "drift = k_r 0..100 30000 0.1..0.3\n", "s.ini");
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const auto a = plain.FaultsOfRun(seed), b = drifting.FaultsOfRun(seed);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].name, b[i].name);
+      EXPECT_EQ(a[i].start, b[i].start);
+      EXPECT_EQ(a[i].size, b[i].size);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fdi::ship

@@ -94,6 +94,11 @@ struct Inputs {
   double y = 0.0;           // fuel index
   double gain = 1.0;        // 1 + Delta K_y
   double t_ext = 0.0;       // N
+  // Slow drift of the plant (scenario `drift =` lines), as factors on the nominal values: the
+  // hull resistance k_R, the propeller's thrust coefficient K_T and torque coefficient K_Q.
+  double resistance = 1.0;
+  double thrust = 1.0;
+  double torque = 1.0;
 };
 
 /// Thrust and propeller torque.
@@ -107,7 +112,9 @@ class Model {
   /// Integrates with `substeps` RK4 steps per controller period.
   Model(const Parameters& p, PropellerTable table, int substeps = 1);
 
-  Propeller Forces(double theta, double n, double u) const;
+  /// Thrust and torque, with the coefficients K_T and K_Q times `thrust` and `torque`.
+  Propeller Forces(double theta, double n, double u, double thrust = 1.0,
+                   double torque = 1.0) const;
   /// dx/dt.
   State Derivative(const State& x, const Inputs& in) const;
   /// One RK4 step of length step(), with theta kept in [theta_min, theta_max]. The plant's hot
@@ -128,13 +135,22 @@ class Model {
 
  private:
   // Half a step's change of n, Q_e and U at (n, q_e, u): k holds the coefficients of `rates_` at
-  // the stage's pitch, torque_command is K_y (1 + Delta K_y) Y, half_t_ext half a step's change
-  // of U from T_ext.
+  // the stage's pitch (times the drift of K_T and K_Q), torque_command is K_y (1 + Delta K_y) Y,
+  // half_t_ext half a step's change of U from T_ext, half_k_r that of the resistance per U |U|.
   struct Change {
     double n, q_e, u;
   };
   Change HalfStep(double n, double q_e, double u, const PropellerTable::Coefficients& k,
-                  double torque_command, double half_t_ext) const;
+                  double torque_command, double half_t_ext, double half_k_r) const;
+  // The coefficients of `rates_` at theta, K_T's times `thrust` and K_Q's times `torque`.
+  PropellerTable::Coefficients Rates(double theta, double thrust, double torque) const {
+    PropellerTable::Coefficients c = rates_.At(theta);
+    c.a *= thrust;
+    c.b *= thrust;
+    c.c *= torque;
+    c.d *= torque;
+    return c;
+  }
   double PitchRate(double theta, double rate) const;
 
   Parameters p_;
@@ -172,14 +188,15 @@ inline PropellerTable::Coefficients PropellerTable::At(double theta) const {
   return c;
 }
 
-inline Propeller Model::Forces(double theta, double n, double u) const {
+inline Propeller Model::Forces(double theta, double n, double u, double thrust,
+                               double torque) const {
   // T = rho D^4 a |n| n + rho D^3 b |n| V_a, Q = rho D^5 c |n| n + rho D^4 d |n| V_a, with the
   // advance speed V_a = (1 - w) U: written so n and U may pass through zero. The constant factors
   // are folded into `forces_`, a copy of the table (the negative-pitch rules are linear, so they
   // hold for the scaled rows too).
   const PropellerTable::Coefficients k = forces_.At(theta);
   const double an = std::abs(n);
-  return {an * (k.a * n + k.b * u), an * (k.c * n + k.d * u)};
+  return {thrust * an * (k.a * n + k.b * u), torque * an * (k.c * n + k.d * u)};
 }
 
 inline double Model::PitchRate(double theta, double rate) const {
@@ -190,24 +207,27 @@ inline double Model::PitchRate(double theta, double rate) const {
 
 inline Model::Change Model::HalfStep(double n, double q_e, double u,
                                      const PropellerTable::Coefficients& k, double torque_command,
-                                     double half_t_ext) const {
+                                     double half_t_ext, double half_k_r) const {
   // 2 pi I_m dn/dt = Q_e - Q, tau_c dQ_e/dt = command - Q_e, m dU/dt = (1 - t) T - k_R U |U| +
   // T_ext, with the factors of T and Q, and half the step, in `rates_`. Grouped so that the chain
   // from one stage's n and U to the next is short: |n| and the products start at once.
   const double an = std::abs(n);
   return {q_e * half_q_n_ - an * (k.c * n + k.d * u), (torque_command - q_e) * half_q_e_,
-          an * (k.a * n + k.b * u) + (half_t_ext - half_k_r_ * u * std::abs(u))};
+          an * (k.a * n + k.b * u) + (half_t_ext - half_k_r * u * std::abs(u))};
 }
 
 inline State Model::Derivative(const State& x, const Inputs& in) const {
-  const Change c = HalfStep(x.n, x.q_e, x.u, rates_.At(x.theta), in.gain * p_.k_y * in.y,
-                            half_per_mass_ * in.t_ext);
+  const Change c =
+      HalfStep(x.n, x.q_e, x.u, Rates(x.theta, in.thrust, in.torque), in.gain * p_.k_y * in.y,
+               half_per_mass_ * in.t_ext, half_k_r_ * in.resistance);
   return {PitchRate(x.theta, in.pitch_rate - in.leak), c.n / half_, c.q_e / half_, c.u / half_};
 }
 
 inline void Model::Step(State& x, const Inputs& in) const {
   const double torque_command = in.gain * p_.k_y * in.y;
   const double t_ext = half_per_mass_ * in.t_ext;
+  const double half_k_r = half_k_r_ * in.resistance;
+  const double kt = in.thrust, kq = in.torque;
   const double rate = in.pitch_rate - in.leak;
   const double h = h_, half = half_;
   // The pitch rate is held over the step, so the four stages' pitches are known before the other
@@ -221,17 +241,19 @@ inline void Model::Step(State& x, const Inputs& in) const {
   const double r3 = PitchRate(theta3, rate);
   const double theta4 = theta1 + h * r3;
   const double r4 = PitchRate(theta4, rate);
-  const PropellerTable::Coefficients c1 = rates_.At(theta1);
-  const PropellerTable::Coefficients c2 = rates_.At(theta2);
-  const PropellerTable::Coefficients c3 = theta3 == theta2 ? c2 : rates_.At(theta3);
-  const PropellerTable::Coefficients c4 = rates_.At(theta4);
+  const PropellerTable::Coefficients c1 = Rates(theta1, kt, kq);
+  const PropellerTable::Coefficients c2 = Rates(theta2, kt, kq);
+  const PropellerTable::Coefficients c3 = theta3 == theta2 ? c2 : Rates(theta3, kt, kq);
+  const PropellerTable::Coefficients c4 = Rates(theta4, kt, kq);
   // RK4 in half-step changes d = h k / 2: the stages start from x + d1, x + d2 and x + 2 d3, and
   // x moves by (d1 + 2 d2 + 2 d3 + d4) / 3.
-  const Change d1 = HalfStep(x.n, x.q_e, x.u, c1, torque_command, t_ext);
-  const Change d2 = HalfStep(x.n + d1.n, x.q_e + d1.q_e, x.u + d1.u, c2, torque_command, t_ext);
-  const Change d3 = HalfStep(x.n + d2.n, x.q_e + d2.q_e, x.u + d2.u, c3, torque_command, t_ext);
-  const Change d4 =
-      HalfStep(x.n + 2.0 * d3.n, x.q_e + 2.0 * d3.q_e, x.u + 2.0 * d3.u, c4, torque_command, t_ext);
+  const Change d1 = HalfStep(x.n, x.q_e, x.u, c1, torque_command, t_ext, half_k_r);
+  const Change d2 =
+      HalfStep(x.n + d1.n, x.q_e + d1.q_e, x.u + d1.u, c2, torque_command, t_ext, half_k_r);
+  const Change d3 =
+      HalfStep(x.n + d2.n, x.q_e + d2.q_e, x.u + d2.u, c3, torque_command, t_ext, half_k_r);
+  const Change d4 = HalfStep(x.n + 2.0 * d3.n, x.q_e + 2.0 * d3.q_e, x.u + 2.0 * d3.u, c4,
+                             torque_command, t_ext, half_k_r);
   constexpr double third = 1.0 / 3.0;
   // The sums without d4 first: they are ready while the last stage runs.
   x.n += third * (d1.n + 2.0 * (d2.n + d3.n)) + third * d4.n;

@@ -182,6 +182,20 @@ class ShipPropulsion final : public Plant {
     for (const char* name : {"theta", "n", "Q_eng", "Q_prop", "T_prop", "U", "Y"}) {
       DeclareOutput(name, ChannelKind::kTruth);
     }
+    // The factor of each drifting parameter on its nominal value, `drift_<parameter>` (ground
+    // truth), one per parameter the file's drift = lines name.
+    for (const auto& [name, what] : ship::DriftParameters()) {
+      if (std::any_of(scenario_.drifts.begin(), scenario_.drifts.end(),
+                      [&](const ship::DriftSpec& d) { return d.parameter == name; })) {
+        drift_names_.push_back(name);
+        DeclareOutput("drift_" + name, ChannelKind::kTruth);
+      }
+    }
+    for (int p = 0; p < 4; ++p) {
+      const char* const names[] = {"k_r", "k_t", "k_q", "k_y"};
+      const auto it = std::find(drift_names_.begin(), drift_names_.end(), names[p]);
+      drift_of_[p] = it == drift_names_.end() ? -1 : static_cast<int>(it - drift_names_.begin());
+    }
     // One flag per fault name of the file, whether or not a run draws it: the channels are the
     // same for every seed.
     for (const auto& f : scenario_.faults) {
@@ -266,6 +280,13 @@ class ShipPropulsion final : public Plant {
     // The faults of this run (their own generator from the same seed): the others stay off.
     faults_.clear();
     for (const ship::FaultSpec& f : s.FaultsOfRun(seed)) faults_.push_back(Compile(f));
+    drifts_.clear();
+    for (const ship::DriftSpec& d : s.DriftsOfRun(seed)) {
+      const auto index = static_cast<std::size_t>(
+          std::find(drift_names_.begin(), drift_names_.end(), d.parameter) - drift_names_.begin());
+      drifts_.push_back({d, index});
+    }
+    drift_factors_.assign(drift_names_.size(), 1.0);
     double theta0, n0;
     if (s.separate) {
       theta0 = *s.initial_pitch;
@@ -335,6 +356,18 @@ class ShipPropulsion final : public Plant {
     if (unclamped == in_.y) integral_ += integral_gain_ * e;
 
     in_.pitch_rate = std::clamp(p_.k_theta * (theta_ref_ - theta_m_), -p_.r_theta, p_.r_theta);
+    // Drifts now: each parameter's factors multiply.
+    if (!drifts_.empty()) {
+      std::fill(drift_factors_.begin(), drift_factors_.end(), 1.0);
+      for (const Drift& d : drifts_) drift_factors_[d.factor] *= d.spec.FactorAt(t);
+      const auto factor = [&](int p) {
+        return drift_of_[p] < 0 ? 1.0 : drift_factors_[static_cast<std::size_t>(drift_of_[p])];
+      };
+      gain *= factor(kKy);
+      in_.resistance = factor(kKr);
+      in_.thrust = factor(kKt);
+      in_.torque = factor(kKq);
+    }
     in_.leak = leak;
     in_.gain = gain;
     if (p_.t_ext_sigma > 0.0) t_ext_ = t_ext_phi_ * t_ext_ + t_ext_scale_ * streams_[4]();
@@ -345,7 +378,7 @@ class ShipPropulsion final : public Plant {
     if (k_ >= samples_) return false;
     const double t0 = static_cast<double>(k_) * scenario_.sample_period;
     Tick(t0);
-    const ship::Propeller f = model_.Forces(x_.theta, x_.n, x_.u);
+    const ship::Propeller f = model_.Forces(x_.theta, x_.n, x_.u, in_.thrust, in_.torque);
     std::size_t i = 0;
     out[i++] = theta_m_;
     out[i++] = n_m_;
@@ -361,6 +394,7 @@ class ShipPropulsion final : public Plant {
     out[i++] = f.thrust;
     out[i++] = x_.u;
     out[i++] = in_.y;
+    for (const double factor : drift_factors_) out[i++] = factor;
     const std::size_t flags = i;
     for (std::size_t c = 0; c < fault_names_.size(); ++c) out[i++] = 0.0;
     for (const Fault& fault : faults_) {
@@ -388,6 +422,16 @@ class ShipPropulsion final : public Plant {
   double n_ref_step_ = 0.0, integral_gain_ = 0.0, t_ext_phi_ = 0.0, t_ext_scale_ = 0.0;
   std::vector<std::string> fault_names_;
   std::vector<Fault> faults_;
+  // A drift of a run (its ranges drawn), and the index of its parameter in drift_names_.
+  struct Drift {
+    ship::DriftSpec spec;
+    std::size_t factor;
+  };
+  std::vector<std::string> drift_names_;
+  std::vector<Drift> drifts_;
+  enum { kKr, kKt, kKq, kKy };
+  int drift_of_[4] = {-1, -1, -1, -1};  // index in drift_names_ of k_r, k_t, k_q, k_y, or -1
+  std::vector<double> drift_factors_;   // per parameter of drift_names_, at the last tick
   // run state
   ship::NormalStream streams_[5];  // theta, n, U, Y, T_ext
   SetPoints set_points_;

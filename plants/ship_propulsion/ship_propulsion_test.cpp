@@ -317,6 +317,74 @@ TEST(ShipPropulsion, SeparateModeSettlesInTheSteadyStateOfItsSetPoints) {
   EXPECT_NEAR(run.At("Y", 1499), y, 1e-4 * y);
 }
 
+// The closed-loop steady state at theta = 0.6 (a table row) and n = 1.9 of a plant whose hull
+// resistance, thrust and torque coefficients and engine gain are the nominal ones times the
+// given factors, in closed form: k_R U^2 = (1 - t) k_T (rho D^4 a n^2 + rho D^3 b n (1 - w) U),
+// Y = k_Q Q(n, U) / (k_y K_y).
+struct SteadyAtRow {
+  double u, y;
+};
+SteadyAtRow SteadyAt06(double k_r, double k_t, double k_q, double k_y) {
+  const double a = 0.2583, b = -0.3718, c = 0.02557, d = -0.02985, n = 1.9;
+  const double qa = k_r * 1.372e4, qb = -0.85 * k_t * 1025.0 * 125.0 * b * n * 0.8,
+               qc = -0.85 * k_t * 1025.0 * 625.0 * a * n * n;
+  const double u = (-qb + std::sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa);
+  const double y =
+      k_q * (1025.0 * 3125.0 * c * n * n + 1025.0 * 625.0 * d * n * 0.8 * u) / (k_y * 1.0e6);
+  return {u, y};
+}
+
+TEST(ShipPropulsion, EachDriftSettlesOnTheSteadyStateOfTheDriftedPlant) {
+  const std::string run = "pitch = 10:0.6\nshaft_speed = 10:1.9\n";
+  struct Case {
+    const char* line;
+    double k_r, k_t, k_q, k_y;
+  };
+  for (const Case& c :
+       {Case{"drift = k_r 1000 1000 0.25\n", 1.25, 1, 1, 1},
+        Case{"drift = k_t 1000 1000 -0.1\n", 1, 0.9, 1, 1},
+        Case{"drift = k_q 1000 1000 0.1\n", 1, 1, 1.1, 1},
+        Case{"drift = k_y 1000 1000 -0.05\n", 1, 1, 1, 0.95},
+        Case{"drift = k_r 1000 500 0.1\ndrift = k_r 1300 500 0.1\n", 1.21, 1, 1, 1}}) {
+    SCOPED_TRACE(c.line);
+    const Trace trace = Simulate(Separate(4000, run + c.line));
+    const SteadyAtRow expected = SteadyAt06(c.k_r, c.k_t, c.k_q, c.k_y);
+    const SteadyAtRow nominal = SteadyAt06(1, 1, 1, 1);
+    EXPECT_NEAR(trace.At("U", 999), nominal.u, 1e-4 * nominal.u);  // before the drift
+    EXPECT_NEAR(trace.At("Y", 999), nominal.y, 1e-4 * nominal.y);
+    EXPECT_NEAR(trace.At("U", 3999), expected.u, 1e-4 * expected.u);
+    EXPECT_NEAR(trace.At("Y", 3999), expected.y, 1e-4 * expected.y);
+    EXPECT_NEAR(trace.At("n", 3999), 1.9, 1e-6);  // the governor holds the shaft speed
+  }
+}
+
+TEST(ShipPropulsion, DriftChannelsLogEachParametersFactor) {
+  const Trace trace =
+      Simulate(Separate(2000, "drift = k_r 100 1000 0.2\ndrift = k_q 0 500 0.1\n"));
+  EXPECT_THAT(trace.names, ::testing::Contains("drift_k_r"));
+  EXPECT_THAT(trace.names, ::testing::Not(::testing::Contains("drift_k_y")));
+  EXPECT_EQ(trace.At("drift_k_r", 50), 1.0);
+  EXPECT_DOUBLE_EQ(trace.At("drift_k_r", 600), 1.1);
+  EXPECT_DOUBLE_EQ(trace.At("drift_k_r", 1500), 1.2);
+  EXPECT_DOUBLE_EQ(trace.At("drift_k_q", 250), 1.05);
+  // The torque and thrust channels are the drifted propeller's: settled, Q_prop = Q_eng and
+  // (1 - t) T_prop = k_R U^2 with the drifted k_R.
+  EXPECT_NEAR(trace.At("Q_prop", 1999), trace.At("Q_eng", 1999), 1e-5 * trace.At("Q_eng", 1999));
+  EXPECT_NEAR(0.85 * trace.At("T_prop", 1999), 1.2 * 1.372e4 * std::pow(trace.At("U", 1999), 2),
+              1e-4 * trace.At("T_prop", 1999));
+}
+
+TEST(ShipPropulsion, ADriftLeavesTheRunUntouchedBeforeItStarts) {
+  const std::string scenario = Separate(600, "pitch = 50:0.7\n");
+  const Trace plain = Simulate(scenario, "noise = true\n", 3);
+  const Trace drifting = Simulate(scenario + "drift = k_r 300 200 0.3\n", "noise = true\n", 3);
+  for (std::size_t k = 0; k <= 300; ++k) {
+    ASSERT_EQ(plain.At("U_m", k), drifting.At("U_m", k)) << k;
+    ASSERT_EQ(plain.At("Y_m", k), drifting.At("Y_m", k)) << k;
+  }
+  EXPECT_NE(plain.At("U_m", 599), drifting.At("U_m", 599));
+}
+
 TEST(ShipPropulsion, SeparateModeInterleavesTheStepsOfBothSetPoints) {
   // Pitch and shaft speed steps at their own times, two of them at the same time: each set-point
   // follows its own list. The pitch reference is not rate limited, n_ref settles 0.05 rev/s per s
