@@ -47,13 +47,17 @@ TEST(Bench, QuantileInterpolatesBetweenOrderStatistics) {
   EXPECT_EQ(Quantile({2.0, 9.0}, 1.0), 9.0);
 }
 
+// An episode of 100 s, its alarm on for `alarm_s` of the time after detection.
 EpisodeResult Episode(const std::string& fault, bool detected, double delay,
-                      const std::string& isolated) {
+                      const std::string& isolated, double alarm_s = -1.0) {
   EpisodeResult e;
   e.fault = fault;
   e.detected = detected;
   e.delay_s = delay;
   e.isolated_as = isolated;
+  e.start_s = 1000.0;
+  e.end_s = 1100.0;
+  e.alarm_s = alarm_s >= 0.0 ? alarm_s : detected ? 100.0 - delay : 0.0;
   return e;
 }
 
@@ -79,7 +83,8 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
       // chain a: gain detected after 10, 30 and 20 s (two isolated right), one sensor fault missed
       MakeRun({Episode("gain", true, 10.0, "gain"), Episode("sensor", false, 0.0, "")}, 1, 1800.0,
               100.0),
-      MakeRun({Episode("gain", true, 30.0, "other")}, 0, 1800.0, 0.0),
+      // (its alarm held for 60 of the 70 s after detection: less than 90 %)
+      MakeRun({Episode("gain", true, 30.0, "other", 60.0)}, 0, 1800.0, 0.0),
       MakeRun({Episode("gain", true, 20.0, "gain")}, 2, 3600.0, 50.0),
       // chain b: gain missed twice, detected once at 40 s unisolated; the sensor fault at 5 s
       MakeRun({Episode("gain", false, 0.0, ""), Episode("sensor", true, 5.0, "")}, 0, 3600.0, 0.0),
@@ -97,6 +102,7 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
   EXPECT_DOUBLE_EQ(f[0].median_delay_s, 20.0);
   EXPECT_DOUBLE_EQ(f[0].p90_delay_s, 28.0);
   EXPECT_DOUBLE_EQ(f[0].isolation_accuracy, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(f[0].held_rate, 2.0 / 3.0);
   // 3 false alarms in 0.5 + 0.5 + 1 fault-free hours; blind 150 s of 3000 s.
   EXPECT_EQ(f[0].false_alarms, 3);
   EXPECT_DOUBLE_EQ(f[0].fault_free_h, 2.0);
@@ -114,6 +120,7 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
   EXPECT_DOUBLE_EQ(f[2].detection_rate, 1.0 / 3.0);
   EXPECT_DOUBLE_EQ(f[2].median_delay_s, 40.0);
   EXPECT_DOUBLE_EQ(f[2].isolation_accuracy, 0.0);
+  EXPECT_DOUBLE_EQ(f[2].held_rate, 1.0);
   EXPECT_DOUBLE_EQ(f[2].false_alarms_per_hour, 1.0);
   EXPECT_EQ(f[3].fault, "sensor");
   EXPECT_DOUBLE_EQ(f[3].detection_rate, 1.0);
@@ -121,7 +128,7 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
 
   std::ostringstream table;
   PrintBenchTable(table, f);
-  EXPECT_THAT(table.str(), HasSubstr("| a | gain | 3 | 3 | 3 | 1 | 20 | 28 | 0.667 | 3 | 1.5 |"));
+  EXPECT_THAT(table.str(), HasSubstr("| a | gain | 3 | 3 | 3 | 1 | 20 | 28 | 0.667 | 0.667 | 3 | 1.5 |"));
   EXPECT_THAT(table.str(), HasSubstr("| a | sensor | 3 | 1 | 0 | 0 | - | - | - |"));
 }
 

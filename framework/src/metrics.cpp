@@ -53,6 +53,7 @@ nlohmann::json MetricsSummary::ToJson() const {
     item["delay_s"] = episode.detected ? nlohmann::json(episode.delay_s) : nlohmann::json(nullptr);
     item["isolated_as"] =
         episode.isolated_as.empty() ? nlohmann::json(nullptr) : nlohmann::json(episode.isolated_as);
+    item["alarm_s"] = episode.alarm_s;
     episode_array.push_back(std::move(item));
   }
   nlohmann::json out = nlohmann::json::object();
@@ -95,6 +96,7 @@ MetricsSummary MetricsSummary::FromJson(const nlohmann::json& json, const std::s
         Field(item, where, "isolated_as", [](const nlohmann::json& v, const std::string& key) {
           return v.is_null() ? std::string() : JsonString(v, key);
         });
+    e.alarm_s = Field(item, where, "alarm_s", NumberFrom(0.0));
     m.episodes.push_back(std::move(e));
   }
   m.ground_truth = Field(json, path, "ground_truth", JsonBool);
@@ -190,6 +192,7 @@ void MetricsAccumulator::Observe(double t, std::span<const double> fault_flags, 
         RunningStats* stats = in_fault_.data() + i * residuals.size();
         for (std::size_t j = 0; j < residuals.size(); ++j) stats[j].Add(residuals[j]);
       }
+      if (alarm) open.result.alarm_s += sample_period_;
       if (alarm && !open.result.detected) {
         open.result.detected = true;
         open.result.delay_s = t - open.result.start_s;

@@ -303,6 +303,30 @@ TEST(Metrics, FinishCallableTwiceWithSameResult) {
   EXPECT_EQ(later.samples, 6);
 }
 
+TEST(Metrics, AnEpisodeCountsTheTimeItsAlarmIsOn) {
+  // Ts = 2. Fault a flagged at k = 1..8 ([2, 18)): the alarm rises at k = 3 (delay 4 s), drops
+  // at k = 6 and is on again at k = 8: 4 alarmed samples, 8 s of the 12 s after detection.
+  //   k:      0123456789
+  //   a:      0111111110
+  //   alarm:  0001110011
+  MetricsAccumulator metrics({"a"}, {"x"}, 2.0, 0.0);
+  Feed(metrics, 2.0,
+       {.faults = {"0111111110"},
+        .alarm = "0001110011",
+        .isolated = "..........",
+        .blind = "0000000000",
+        .warmup = "0000000000"});
+  const MetricsSummary m = metrics.Finish();
+  ASSERT_EQ(m.episodes.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.episodes[0].delay_s, 4.0);
+  EXPECT_DOUBLE_EQ(m.episodes[0].alarm_s, 8.0);
+  EXPECT_DOUBLE_EQ(m.episodes[0].held_share(), 8.0 / 12.0);
+  EXPECT_DOUBLE_EQ(MetricsSummary::FromJson(m.ToJson()).episodes[0].alarm_s, 8.0);
+  EpisodeResult missed;
+  missed.end_s = 10.0;
+  EXPECT_EQ(missed.held_share(), 0.0);
+}
+
 TEST(Metrics, ToJsonKeysAndNullHandling) {
   // Ts = 1, labels x (0). Fault a flagged at k = 1, 2 (alarm at k = 2, isolated x there: delay 1),
   // fault b flagged at k = 4 (never alarmed).
@@ -344,6 +368,7 @@ TEST(Metrics, ToJsonKeysAndNullHandling) {
   std::set<std::string> episode_keys;
   for (const auto& item : detected.items()) episode_keys.insert(item.key());
   EXPECT_EQ(episode_keys, (std::set<std::string>{"fault", "start_s", "end_s", "detected", "delay_s",
+                                                 "alarm_s",
                                                  "isolated_as"}));
   EXPECT_EQ(detected["fault"], "a");
   EXPECT_DOUBLE_EQ(detected["start_s"].get<double>(), 1.0);

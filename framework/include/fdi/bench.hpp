@@ -146,12 +146,18 @@ struct BenchFigures {
   double median_delay_s = 0.0;  // NaN without a detection
   double p90_delay_s = 0.0;     // linear interpolation between order statistics; NaN without one
   double isolation_accuracy = 0.0;  // detected episodes isolated as their own fault; NaN if none
+  /// Detected episodes whose alarm was on for at least kHeldShare of the time from their first
+  /// alarm to their end (EpisodeResult::held_share); NaN if none.
+  double held_rate = 0.0;
   std::int64_t false_alarms = 0;
   double fault_free_h = 0.0;
   double false_alarms_per_hour = 0.0;  // NaN without fault-free time
   double blind_share = 0.0;            // share of the run time with a gate closed
   double us_per_sample = 0.0;          // compute time (a measurement: varies run to run)
 };
+
+/// How much of an episode after its detection the alarm must cover to count as held.
+inline constexpr double kHeldShare = 0.9;
 
 /// Per chain and fault type (faults in order of first appearance), from complete results.
 FDI_EXPORT std::vector<BenchFigures> ComputeFigures(const BenchResults& results);

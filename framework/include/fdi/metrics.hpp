@@ -22,6 +22,14 @@ struct EpisodeResult {
   bool detected = false;    // an alarm was on at some sample of the episode
   double delay_s = 0.0;     // time of the first alarmed sample of the episode minus start_s
   std::string isolated_as;  // isolation label at/after detection within the episode, "" if none
+  double alarm_s = 0.0;     // time with the alarm on within the episode
+  /// The share of the episode from its first alarm to its end with the alarm on (0 when not
+  /// detected): near 1 when the alarm holds, lower when it drops out, as it does when an
+  /// adapting model learns the fault away.
+  double held_share() const {
+    const double rest = end_s - start_s - delay_s;
+    return detected && rest > 0.0 ? alarm_s / rest : 0.0;
+  }
 };
 
 /// The values of one judged residual over a run, outside warm-up: at fault-free samples, and at

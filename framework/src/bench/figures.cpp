@@ -58,7 +58,7 @@ std::vector<BenchFigures> ComputeFigures(const BenchResults& results) {
       BenchFigures f = chain;
       f.fault = fault;
       std::vector<double> delays;
-      std::int64_t isolated = 0;
+      std::int64_t isolated = 0, held = 0;
       for (std::size_t r = 0; r < runs; ++r) {
         for (const auto& e : results.results[c * runs + r].metrics.episodes) {
           if (e.fault != fault) continue;
@@ -67,6 +67,7 @@ std::vector<BenchFigures> ComputeFigures(const BenchResults& results) {
           ++f.detected;
           delays.push_back(e.delay_s);
           if (e.isolated_as == fault) ++isolated;
+          if (e.held_share() >= kHeldShare) ++held;
         }
       }
       if (f.episodes == 0) continue;
@@ -76,11 +77,13 @@ std::vector<BenchFigures> ComputeFigures(const BenchResults& results) {
       f.p90_delay_s = Quantile(delays, 0.9);
       f.isolation_accuracy =
           f.detected > 0 ? static_cast<double>(isolated) / static_cast<double>(f.detected) : kNaN;
+      f.held_rate =
+          f.detected > 0 ? static_cast<double>(held) / static_cast<double>(f.detected) : kNaN;
       figures.push_back(std::move(f));
     }
     if (!any) {
       chain.detection_rate = chain.median_delay_s = chain.p90_delay_s = kNaN;
-      chain.isolation_accuracy = kNaN;
+      chain.isolation_accuracy = chain.held_rate = kNaN;
       figures.push_back(std::move(chain));
     }
   }

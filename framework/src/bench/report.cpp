@@ -65,13 +65,14 @@ constexpr double kNoFalseAlarm = 0.01;
 std::string BenchCsv(const std::vector<BenchFigures>& figures) {
   std::string csv =
       "chain,fault,runs,episodes,detected,detection_rate,median_delay_s,p90_delay_s,"
-      "isolation_accuracy,false_alarms,fault_free_h,false_alarms_per_hour,blind_share,"
+      "isolation_accuracy,held_rate,false_alarms,fault_free_h,false_alarms_per_hour,blind_share,"
       "us_per_sample\n";
   for (const auto& f : figures) {
     csv += CsvField(f.chain) + "," + CsvField(f.fault) + "," + std::to_string(f.runs) + "," +
            std::to_string(f.episodes) + "," + std::to_string(f.detected) + "," +
            Full(f.detection_rate) + "," + Full(f.median_delay_s) + "," + Full(f.p90_delay_s) + "," +
-           Full(f.isolation_accuracy) + "," + std::to_string(f.false_alarms) + "," +
+           Full(f.isolation_accuracy) + "," + Full(f.held_rate) + "," +
+           std::to_string(f.false_alarms) + "," +
            Full(f.fault_free_h) + "," + Full(f.false_alarms_per_hour) + "," + Full(f.blind_share) +
            "," + Full(f.us_per_sample) + "\n";
   }
@@ -90,6 +91,7 @@ nlohmann::json FiguresJson(const std::vector<BenchFigures>& figures) {
                             {"median_delay_s", NumberOrNull(f.median_delay_s)},
                             {"p90_delay_s", NumberOrNull(f.p90_delay_s)},
                             {"isolation_accuracy", NumberOrNull(f.isolation_accuracy)},
+                            {"held_rate", NumberOrNull(f.held_rate)},
                             {"false_alarms", f.false_alarms},
                             {"fault_free_h", f.fault_free_h},
                             {"false_alarms_per_hour", NumberOrNull(f.false_alarms_per_hour)},
@@ -312,15 +314,15 @@ std::string DrawPlots(const fs::path& folder, std::size_t chains) {
 
 void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures) {
   out << "| chain | fault | runs | episodes | detected | detection rate | median delay [s] | "
-         "p90 delay [s] | isolated right | false alarms | false alarms / h | blind share | "
+         "p90 delay [s] | isolated right | alarm held | false alarms | false alarms / h | blind share | "
          "us / sample |\n"
       << "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-         "|\n";
+         "| ---: |\n";
   for (const auto& f : figures) {
     out << "| " << f.chain << " | " << (f.fault.empty() ? "-" : f.fault) << " | " << f.runs << " | "
         << f.episodes << " | " << f.detected << " | " << Number(f.detection_rate) << " | "
         << Number(f.median_delay_s, 6) << " | " << Number(f.p90_delay_s, 6) << " | "
-        << Number(f.isolation_accuracy) << " | " << f.false_alarms << " | "
+        << Number(f.isolation_accuracy) << " | " << Number(f.held_rate) << " | " << f.false_alarms << " | "
         << Number(f.false_alarms_per_hour) << " | " << Number(f.blind_share) << " | "
         << Number(f.us_per_sample) << " |\n";
   }
