@@ -44,6 +44,7 @@ add_library(fdi SHARED
   src/bench/results.cpp
   src/bench/runner.cpp
   src/bench/sensitivity.cpp
+  src/chain/adaptation.cpp
   src/chain/chain.cpp
   src/chain/residual_tests.cpp
   src/chain/sections.cpp

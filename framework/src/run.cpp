@@ -37,6 +37,7 @@ nlohmann::json MakeSummary(const Chain& chain, const RunResult& result) {
   summary["config"] = std::move(config);
   summary["plugins"] = chain.plugins();
   summary["calibration"] = chain.calibration();
+  if (!result.adaptation.empty()) summary["adaptation"] = result.adaptation;
   nlohmann::json tests = nlohmann::json::array();
   for (const auto& t : chain.tests()) {
     tests.push_back({{"section", t.section},
@@ -62,6 +63,10 @@ RunResult RunToFolder(Chain& chain, const fs::path& folder, bool force, std::uin
   RunResult result = chain.Run(seed, RunOutputs{&traces, &events});
   traces.Close();
   events.Close();
+  if (!chain.adapted_models().empty()) {
+    fs::create_directories(run.File("adapted"));
+    chain.SaveAdaptedModels(run.File("adapted"));
+  }
   WriteFileAtomically(run.File("summary.json"), MakeSummary(chain, result).dump(2) + "\n");
   WriteFileAtomically(run.File("config.ini"),
                       "# The resolved config of this run: every key, defaults included.\n" +

@@ -222,6 +222,40 @@ const NetworkView* Model::network_view() const {
   return &view_;
 }
 
+void Model::OutputLayerInputs(std::span<const double> in, std::span<double> features) const {
+  DoOutputLayerInputs(in, features);
+}
+
+void Model::DoOutputLayerInputs(std::span<const double> in, std::span<double> features) const {
+  const NetworkView* view = network_view();
+  FDI_DEMAND(view != nullptr && !view->layers.empty(), "an adaptable model has a network view");
+  const Eigen::Map<const Eigen::VectorXd> x(in.data(), static_cast<Eigen::Index>(in.size()));
+  Eigen::VectorXd z = (x - view->input_offset).cwiseProduct(view->input_scale);
+  for (std::size_t l = 0; l + 1 < view->layers.size(); ++l) {
+    const DenseLayer& layer = view->layers[l];
+    Eigen::VectorXd a = layer.weights * z + layer.bias;
+    ActivateAll(layer.activation, a.data(), a.size());
+    z = std::move(a);
+  }
+  FDI_DEMAND(z.size() == static_cast<Eigen::Index>(features.size()),
+             "one feature per input of the last layer");
+  std::copy(z.data(), z.data() + z.size(), features.begin());
+}
+
+void Model::SetOutputLayer(const Eigen::MatrixXd& weights, const Eigen::VectorXd& bias) {
+  const NetworkView* view = network_view();
+  FDI_DEMAND(view != nullptr && DoAdaptable(), "only an adaptable model takes a new output layer");
+  const DenseLayer& last = view->layers.back();
+  FDI_DEMAND(weights.rows() == last.weights.rows() && weights.cols() == last.weights.cols() &&
+                 bias.size() == last.bias.size(),
+             "a new output layer has the shapes of the old one");
+  DoSetOutputLayer(weights, bias);
+}
+
+void Model::DoSetOutputLayer(const Eigen::MatrixXd&, const Eigen::VectorXd&) {
+  FDI_DEMAND(false, "an adaptable model overrides DoSetOutputLayer");
+}
+
 void Model::Save(const std::filesystem::path& file) const {
   DoSave(file);
 }

@@ -99,6 +99,17 @@ class Linear final : public Model {
     trained_ = true;
   }
 
+  bool DoAdaptable() const override { return trained_; }
+
+  void DoOutputLayerInputs(std::span<const double> in, std::span<double> features) const override {
+    std::copy(in.begin(), in.end(), features.begin());  // the view's scaling is the identity
+  }
+
+  void DoSetOutputLayer(const Eigen::MatrixXd& weights, const Eigen::VectorXd& bias) override {
+    weights_ = weights;
+    bias_ = bias;
+  }
+
   bool DoNetworkView(NetworkView& view) const override {
     if (!trained_) return false;
     view.input_offset = Eigen::VectorXd::Zero(weights_.cols());

@@ -322,6 +322,22 @@ class Mlp final : public Model {
     return out.str();
   }
 
+  bool DoAdaptable() const override { return trained_; }
+
+  void DoOutputLayerInputs(std::span<const double> /*in*/,
+                           std::span<double> features) const override {
+    // What the Predict on these inputs computed.
+    const Eigen::VectorXd& h = model_.network.last_hidden();
+    std::copy(h.data(), h.data() + h.size(), features.begin());
+  }
+
+  void DoSetOutputLayer(const Eigen::MatrixXd& weights, const Eigen::VectorXd& bias) override {
+    std::vector<DenseLayer> layers = model_.network.layers();
+    layers.back().weights = weights;
+    layers.back().bias = bias;
+    model_.network.SetLayers(std::move(layers));
+  }
+
   bool DoNetworkView(NetworkView& view) const override {
     if (!trained_) return false;
     view.input_offset = model_.input_offset;

@@ -57,6 +57,8 @@ class Network {
 
   /// One sample, without allocating: y = network(x).
   void Predict(const double* x, double* y) const;
+  /// The inputs of the output layer at the last Predict (the last hidden layer's outputs).
+  const Eigen::VectorXd& last_hidden() const { return sample_[layers_.size() - 2]; }
 
   /// One step of back-propagation with sample updating (PAPER.md eq. 9) on sample (x, y),
   /// without allocating: theta <- theta - eta d(0.5 |network(x) - y|^2)/d theta. Returns the

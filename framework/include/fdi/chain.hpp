@@ -32,6 +32,8 @@ struct RunResult {
   MetricsSummary metrics;
   std::uint64_t seed = 0;
   double compute_seconds = 0.0;  // wall time of the sample loop
+  /// Per adapted model ([adapt.NAME]): the updates of this run; empty without adaptation.
+  nlohmann::json adaptation = nlohmann::json::object();
 };
 
 /// What training one model gave.
@@ -83,7 +85,14 @@ class FDI_EXPORT Chain {
   /// What calibration found, by section.
   nlohmann::json calibration() const;
 
-  /// Runs the plant from its start with `seed` through the chain (Ready first).
+  /// The sections of the models the chain adapts online ([adapt.NAME]).
+  std::vector<std::string> adapted_models() const;
+  /// Saves each adapted model as the last run left it, to `folder`/SECTION.json (a model file
+  /// its plugin reads back); returns the files.
+  std::vector<std::filesystem::path> SaveAdaptedModels(const std::filesystem::path& folder) const;
+
+  /// Runs the plant from its start with `seed` through the chain (Ready first). Adapted models
+  /// start each run from their trained weights.
   RunResult Run(std::uint64_t seed, const RunOutputs& outputs = {});
   /// The seed of `[run] seed`.
   std::uint64_t default_seed() const;

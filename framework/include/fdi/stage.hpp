@@ -225,6 +225,16 @@ class FDI_EXPORT Model : public Stage {
   /// names are the model's channels.
   const NetworkView* network_view() const;
 
+  /// Online adaptation ([adapt.NAME], docs/adaptation.md) updates the last layer of a model's
+  /// network view, where the model is linear in its weights. Whether this model lets it.
+  bool adaptable() const { return DoAdaptable() && network_view() != nullptr; }
+  /// The inputs of the network view's last layer for the model's inputs `in`: the last hidden
+  /// layer's outputs (the scaled inputs for a one-layer view). Called after Predict on the same
+  /// inputs, so a model may hand over what Predict computed.
+  void OutputLayerInputs(std::span<const double> in, std::span<double> features) const;
+  /// Replaces the weights and bias of the network view's last layer (same shapes).
+  void SetOutputLayer(const Eigen::MatrixXd& weights, const Eigen::VectorXd& bias);
+
   /// The keys of an estimator of `target` channels from `inputs` (with delays), written as
   /// `output` channels (default <target>_hat): for a model's DeclareParams.
   static void DeclareEstimatorParams(ParamSchema& s);
@@ -249,6 +259,10 @@ class FDI_EXPORT Model : public Stage {
   /// Fills the layers and scaling of the model's network (the base fills the names); returns
   /// false when the model has none to show (not one, or not trained yet).
   virtual bool DoNetworkView(NetworkView& /*view*/) const { return false; }
+  virtual bool DoAdaptable() const { return false; }
+  /// The base computes them from the network view (allocating); override to do better.
+  virtual void DoOutputLayerInputs(std::span<const double> in, std::span<double> features) const;
+  virtual void DoSetOutputLayer(const Eigen::MatrixXd& weights, const Eigen::VectorXd& bias);
 
   std::vector<std::string> targets_;
   std::optional<std::pair<double, double>> clip_;  // `clip = LO HI`

@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 
+#include "adaptation.hpp"
 #include "fdi/error.hpp"
 #include "residual_tests.hpp"
 #include "sections.hpp"
@@ -55,6 +56,7 @@ struct Chain::Impl {
   Params run_params;
   std::optional<chain::TrainingData> training;
   std::optional<Decision> decision;
+  std::optional<chain::Adaptation> adaptation;
   std::vector<TestSpec> test_specs;
   std::map<std::string, std::string> model_files;  // section -> file
   std::vector<std::filesystem::path> config_files;
@@ -93,6 +95,7 @@ std::unique_ptr<Chain> Chain::Build(const Config& config, const PluginLoader& lo
   impl->decision =
       chain::MakeDecision(config, impl->slots, impl->main, impl->sample_period, impl->resolved);
   for (const auto& t : impl->decision->tests()) impl->test_specs.push_back(t.spec);
+  impl->adaptation.emplace(config, impl->slots, impl->main, impl->sample_period, impl->resolved);
   impl->evaluated.assign(impl->slots.size(), 0);
   return std::unique_ptr<Chain>(new Chain(std::move(impl)));
 }
@@ -188,7 +191,25 @@ void Chain::Ready() {
   chain::BindAndPrepare(impl_->slots, impl_->sample_period);
   chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period,
                    impl_->run_params.GetBool("restart_after_warmup"));
+  impl_->adaptation->Prepare(impl_->slots);
   impl_->ready = true;
+}
+
+std::vector<std::string> Chain::adapted_models() const {
+  return impl_->adaptation->models();
+}
+
+std::vector<std::filesystem::path> Chain::SaveAdaptedModels(
+    const std::filesystem::path& folder) const {
+  std::vector<std::filesystem::path> files;
+  for (const std::string& section : impl_->adaptation->models()) {
+    for (const auto& slot : impl_->slots) {
+      if (slot.stage->section() != section) continue;
+      files.push_back(folder / (section + ".json"));
+      static_cast<const Model&>(*slot.stage).Save(files.back());
+    }
+  }
+  return files;
 }
 
 nlohmann::json Chain::calibration() const {
@@ -207,6 +228,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   Plant& plant = *impl.plant;
   Decision& decision = *impl.decision;
   plant.Start(seed);
+  impl.adaptation->Reset(impl.slots);
   for (auto& slot : impl.slots) slot.stage->Reset();
   decision.Reset();
   const MetricsChannels read = ListMetricsChannels(w, decision);
@@ -249,6 +271,10 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       for (std::size_t f = 0; f < flags.size(); ++f) flags[f] = w.bus[read.faults[f]];
       for (std::size_t j = 0; j < residuals.size(); ++j) residuals[j] = w.bus[read.residuals[j]];
       metrics.Observe(t, flags, verdict.alarm, verdict.isolated, verdict.blind, warmup, residuals);
+      if (!warmup && !impl.adaptation->empty()) {
+        impl.adaptation->Observe(k, t, w, impl.slots, verdict.alarm, verdict.blind,
+                                 outputs.events);
+      }
       if (outputs.traces != nullptr) outputs.traces->Write(w.bus);
     }
   } catch (const ConfigError&) {
@@ -268,6 +294,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   result.metrics = metrics.Finish();
   result.seed = seed;
+  result.adaptation = impl.adaptation->Report();
   return result;
 }
 

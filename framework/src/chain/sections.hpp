@@ -30,6 +30,7 @@ inline constexpr SectionKind kSectionKinds[] = {
     {"detector", true, Role::kChangeDetector},
     {"test", true, std::nullopt},
     {"data", true, Role::kPlant},
+    {"adapt", true, std::nullopt},
 };
 
 /// Throws ConfigError for the first section of `config` that is not of a known kind, with the
