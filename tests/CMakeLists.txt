@@ -40,7 +40,7 @@ add_library(fdi_misbehaving_threshold_builtin OBJECT EXCLUDE_FROM_ALL
 target_link_libraries(fdi_misbehaving_threshold_builtin PUBLIC fdi::core PRIVATE fdi_dev_flags)
 target_compile_definitions(fdi_misbehaving_threshold_builtin PRIVATE
                            FDI_PLUGIN_NAME="misbehaving_threshold" FDI_STATIC_PLUGIN)
-add_executable(fdi_chain_test chain_test.cpp sensitivity_test.cpp)
+add_executable(fdi_chain_test chain_test.cpp sensitivity_test.cpp adaptation_test.cpp)
 target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_csv_replay_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
   fdi_two_sided_cusum_builtin fdi_misbehaving_threshold_builtin)

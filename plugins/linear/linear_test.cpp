@@ -112,6 +112,23 @@ TEST(Linear, RecoversAffineMapExactly) {
   EXPECT_LT((coef.col(kInputs) - b).cwiseAbs().maxCoeff(), 1e-10);
 }
 
+TEST(Linear, AdaptsItsOneLayerWhoseInputsAreTheInputs) {
+  Trained t;
+  ASSERT_TRUE(t.model->adaptable());
+  const Eigen::Vector3d x(0.3, -1.2, 2.0);
+  Predict(*t.model, x);
+  std::vector<double> features(3);
+  t.model->OutputLayerInputs(std::span<const double>(x.data(), 3), features);
+  EXPECT_EQ(features, (std::vector<double>{0.3, -1.2, 2.0}));
+  const Eigen::MatrixXd w = (Eigen::MatrixXd(2, 3) << 1, 2, 3, 4, 5, 6).finished();
+  const Eigen::VectorXd b = Eigen::Vector2d(-1, 1);
+  t.model->SetOutputLayer(w, b);
+  const Eigen::MatrixXd coef = Coefficients(*t.model);
+  EXPECT_LT((coef.leftCols(3) - w).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((coef.col(3) - b).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_FALSE(MakeModel()->adaptable());  // untrained
+}
+
 TEST(Linear, NoisyFitEqualsNormalEquationSolution) {
   std::mt19937_64 rng(43);
   const Eigen::MatrixXd a = Gaussian(kOutputs, kInputs, rng);

@@ -480,6 +480,47 @@ TEST(Mlp, NetworkViewEvaluatesLikePredict) {
   }
 }
 
+TEST(Mlp, OutputLayerInputsAreTheHiddenOutputsOfTheLastPredict) {
+  Trained t;
+  ASSERT_TRUE(t.model->adaptable());
+  const NetworkView view = *t.model->network_view();
+  // The view without its last layer and with no output scaling: the hidden layer's outputs.
+  NetworkView hidden = view;
+  hidden.layers.pop_back();
+  const auto width = hidden.layers.back().weights.rows();
+  hidden.output_offset = Eigen::VectorXd::Zero(width);
+  hidden.output_scale = Eigen::VectorXd::Ones(width);
+  for (const auto& x : Inputs(20, 7)) {
+    Predict(*t.model, x);
+    std::vector<double> features(static_cast<std::size_t>(width));
+    t.model->OutputLayerInputs(std::span<const double>(x.data(), 2), features);
+    const auto expected = HandEvaluate(hidden, {x[0], x[1]});
+    for (std::size_t i = 0; i < features.size(); ++i) EXPECT_NEAR(features[i], expected[i], 1e-14);
+  }
+}
+
+TEST(Mlp, ANewOutputLayerIsWhatPredictAndTheViewUse) {
+  Trained t;
+  NetworkView view = *t.model->network_view();
+  DenseLayer& last = view.layers.back();
+  const Eigen::MatrixXd weights = last.weights * 0.5 + Eigen::MatrixXd::Constant(1, 5, 0.1);
+  const Eigen::VectorXd bias = last.bias.array() - 0.3;
+  t.model->SetOutputLayer(weights, bias);
+  last.weights = weights;
+  last.bias = bias;
+  const NetworkView& now = *t.model->network_view();
+  EXPECT_EQ(now.layers.back().weights, weights);
+  EXPECT_EQ(now.layers.back().bias, bias);
+  EXPECT_EQ(now.layers.front().weights, view.layers.front().weights);  // the hidden layer stays
+  for (const auto& x : Inputs(20, 8)) {
+    EXPECT_NEAR(Predict(*t.model, x)[0], HandEvaluate(view, {x[0], x[1]})[0], 1e-12);
+  }
+}
+
+TEST(Mlp, AnUntrainedModelIsNotAdaptable) {
+  EXPECT_FALSE(MakeModel()->adaptable());
+}
+
 TEST(Mlp, FoldedNetworkViewEvaluatesLikePredict) {
   Trained t;
   const NetworkView* view = t.model->network_view();

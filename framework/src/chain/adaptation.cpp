@@ -139,7 +139,7 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
     }
     if (s.interval < 10) {
       throw ConfigError(config.Origin(section) + ": [" + section + "] interval = " +
-                        p.GetString("interval") + " s is " + std::to_string(s.interval) +
+                        parse::Format(p.GetDouble("interval")) + " s is " + std::to_string(s.interval) +
                         " samples of " + parse::Format(sample_period) +
                         " s; an update needs at least 10.");
     }

@@ -1,0 +1,325 @@
+// Online adaptation ([adapt.NAME]) on a linear model and synthetic recordings: each update
+// against the damped least-squares fit computed here from the samples themselves (a stacked QR,
+// not the sums the chain keeps), the bound and the rejection, the guards against a fault, runs
+// that start from the trained weights, saved models, and config errors.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/QR>
+#include <cmath>
+#include <sstream>
+
+#include "fdi/chain.hpp"
+#include "fdi/config.hpp"
+#include "fdi/error.hpp"
+#include "fdi/events.hpp"
+#include "fdi/json.hpp"
+#include "fdi_test_support.hpp"
+
+namespace fdi {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// u cycles 0..9; a small deterministic wiggle w_k = 0.05 sin(k) stands in for noise.
+double U(int k) {
+  return k % 10;
+}
+double Wiggle(int k) {
+  return 0.05 * std::sin(static_cast<double>(k));
+}
+
+// train.csv: 400 rows of y = 2 u + 1 + w. test.csv: `rows` rows of y(k) = `truth`(k) + w, with
+// the flag fault_bias from `fault`.
+template <class Truth, class Fault>
+void WriteRecordings(const test::TempDir& dir, int rows, Truth truth, Fault fault) {
+  std::ostringstream train, test;
+  train << "t,u,y\n";
+  for (int k = 0; k < 400; ++k) train << k << "," << U(k) << "," << 2 * U(k) + 1 + Wiggle(k) << "\n";
+  test.precision(17);
+  test << "t,u,y,fault_bias\n";
+  for (int k = 0; k < rows; ++k) {
+    test << k << "," << U(k) << "," << truth(k) + Wiggle(k) << "," << (fault(k) ? 1 : 0) << "\n";
+  }
+  test::WriteText(dir / "train.csv", train.str());
+  test::WriteText(dir / "test.csv", test.str());
+}
+
+const char* const kChain = R"(
+[plant]
+plugin = csv_replay
+file = test.csv
+
+[data.train]
+plugin = csv_replay
+file = train.csv
+
+[train]
+data = data.train
+validation_fraction = 0
+
+[model.y]
+plugin = linear
+inputs = u
+target = y
+output = y_hat
+file = y.json
+)";
+
+std::unique_ptr<Chain> Build(const test::TempDir& dir, const std::string& extra) {
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  auto chain =
+      Chain::Build(Config::FromText(std::string(kChain) + extra, "chain.ini", dir.path()), loader);
+  std::ostringstream log;
+  chain->Train(log);
+  return chain;
+}
+
+// The last layer [w b] of the linear model as its network view holds it.
+Eigen::Vector2d Weights(const Chain& chain) {
+  for (Stage* stage : chain.stages()) {
+    if (stage->section() != "model.y") continue;
+    const NetworkView& view = *static_cast<const Model&>(*stage).network_view();
+    return {view.layers.back().weights(0, 0), view.layers.back().bias[0]};
+  }
+  ADD_FAILURE() << "no model.y";
+  return {};
+}
+
+// The events of a run, one line each, without the header.
+std::vector<std::string> EventsOf(Chain& chain, const test::TempDir& dir, RunResult* result) {
+  {
+    EventWriter events(dir / "events.csv");
+    *result = chain.Run(1, RunOutputs{nullptr, &events});
+    events.Close();
+  }
+  std::istringstream text(test::ReadText(dir / "events.csv"));
+  std::vector<std::string> lines;
+  std::string line;
+  std::getline(text, line);
+  while (std::getline(text, line)) lines.push_back(line);
+  return lines;
+}
+
+// The rows [u 1] and targets y of test samples [from, to), each times sqrt(weight).
+void Stack(int from, int to, double weight, double (*truth)(int), std::vector<Eigen::RowVector2d>& x,
+           std::vector<double>& y) {
+  for (int k = from; k < to; ++k) {
+    x.emplace_back(std::sqrt(weight) * U(k), std::sqrt(weight));
+    y.push_back(std::sqrt(weight) * (truth(k) + Wiggle(k)));
+  }
+}
+
+// argmin sum weight_k (w . [u_k 1] - y_k)^2 + mu n |w - w0|^2 by QR of the stacked system.
+Eigen::Vector2d DampedFit(std::vector<Eigen::RowVector2d> x, std::vector<double> y, double mu_n,
+                          const Eigen::Vector2d& w0) {
+  for (int i = 0; i < 2; ++i) {
+    x.push_back(std::sqrt(mu_n) * Eigen::RowVector2d::Unit(i));
+    y.push_back(std::sqrt(mu_n) * w0[i]);
+  }
+  Eigen::MatrixXd a(static_cast<Eigen::Index>(x.size()), 2);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(y.size()));
+  for (std::size_t r = 0; r < x.size(); ++r) {
+    a.row(static_cast<Eigen::Index>(r)) = x[r];
+    b[static_cast<Eigen::Index>(r)] = y[r];
+  }
+  return a.colPivHouseholderQr().solve(b);
+}
+
+double Steeper(int k) {
+  return 2.2 * U(k) + 1.0;  // the gain has drifted from 2 to 2.2
+}
+
+TEST(Adaptation, AnUpdateIsTheDampedLeastSquaresFitOfTheIntervalAndTheReference) {
+  test::TempDir dir;
+  WriteRecordings(dir, 200, Steeper, [](int) { return false; });
+  auto chain = Build(dir, R"(
+[adapt.y]
+models = model.y
+interval = 100
+rehearse = 0.5
+damping = 0.01
+max_change = 100
+tolerance = 100
+dead_zone = 0
+)");
+  chain->Ready();
+  const Eigen::Vector2d trained = Weights(*chain);
+  RunResult result;
+  const auto events = EventsOf(*chain, dir, &result);
+  // Samples 0-99 make the reference; at 199 the update fits 100-199 and, at weight 0.5, 0-99.
+  std::vector<Eigen::RowVector2d> x;
+  std::vector<double> y;
+  Stack(100, 200, 1.0, Steeper, x, y);
+  Stack(0, 100, 0.5, Steeper, x, y);
+  const Eigen::Vector2d expected = DampedFit(x, y, 0.01 * 150, trained);
+  const Eigen::Vector2d adapted = Weights(*chain);
+  EXPECT_NEAR(adapted[0], expected[0], 1e-9);
+  EXPECT_NEAR(adapted[1], expected[1], 1e-9);
+  EXPECT_GT(adapted[0], trained[0] + 0.1);  // toward the drifted gain
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0], HasSubstr("199,199,adapt,model.y,change="));
+  EXPECT_EQ(result.adaptation["model.y"]["updates"], 1);
+  EXPECT_EQ(result.adaptation["model.y"]["intervals_without_update"], 1);
+}
+
+TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
+  test::TempDir dir;
+  WriteRecordings(dir, 200, Steeper, [](int) { return false; });
+  const std::string keys =
+      "\n[adapt.y]\nmodels = model.y\ninterval = 100\nrehearse = 0.5\ndamping = 0.01\n"
+      "tolerance = 100\ndead_zone = 0\n";
+  auto chain = Build(dir, keys + "max_change = 0.1\n");
+  chain->Ready();
+  const Eigen::Vector2d trained = Weights(*chain);
+  RunResult result;
+  const auto events = EventsOf(*chain, dir, &result);
+  std::vector<Eigen::RowVector2d> x;
+  std::vector<double> y;
+  Stack(100, 200, 1.0, Steeper, x, y);
+  Stack(0, 100, 0.5, Steeper, x, y);
+  const Eigen::Vector2d step = DampedFit(x, y, 0.01 * 150, trained) - trained;
+  // The RMS change of the output over the weighted samples, in RMS errors of the trained
+  // weights on the reference (samples 0-99).
+  double change = 0.0, reference = 0.0;
+  for (std::size_t r = 0; r < x.size(); ++r) change += std::pow(x[r].dot(step), 2);
+  change = std::sqrt(change / 150.0);
+  for (int k = 0; k < 100; ++k) {
+    reference += std::pow(trained[0] * U(k) + trained[1] - Steeper(k) - Wiggle(k), 2);
+  }
+  reference = std::sqrt(reference / 100.0);
+  ASSERT_GT(change / reference, 0.1);
+  const Eigen::Vector2d expected = trained + step * (0.1 / (change / reference));
+  EXPECT_NEAR(Weights(*chain)[0], expected[0], 1e-9);
+  EXPECT_NEAR(Weights(*chain)[1], expected[1], 1e-9);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0], HasSubstr("adapt_bounded,model.y,change=0.1 "));
+  EXPECT_EQ(result.adaptation["model.y"]["bounded"], 1);
+}
+
+double Jump(int k) {
+  return 2.0 * U(k) + 1.0 + (k >= 100 ? 1.0 : 0.0);  // an offset from sample 100 on
+}
+
+TEST(Adaptation, AnUpdateThatWorsensTheReferenceIsRejected) {
+  test::TempDir dir;
+  WriteRecordings(dir, 200, Jump, [](int) { return false; });
+  auto chain = Build(dir, "\n[adapt.y]\nmodels = model.y\ninterval = 100\nmax_change = 100\n");
+  chain->Ready();
+  const Eigen::Vector2d trained = Weights(*chain);
+  RunResult result;
+  const auto events = EventsOf(*chain, dir, &result);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0], HasSubstr("199,199,adapt_rejected,model.y,"));
+  EXPECT_EQ(Weights(*chain), trained);
+  EXPECT_EQ(result.adaptation["model.y"]["rejected"], 1);
+  // Without the guards, the same interval is learned.
+  auto unguarded = Build(dir, "\n[adapt.y]\nmodels = model.y\ninterval = 100\nguards = false\n");
+  unguarded->Run(1);
+  EXPECT_GT(Weights(*unguarded)[1], trained[1] + 0.1);
+}
+
+// A bias of +1 for k in [300, 500), judged on the 5-sample mean of the residual within +-0.5.
+double Biased(int k) {
+  return 2.0 * U(k) + 1.0 + (k >= 300 && k < 500 ? 1.0 : 0.0);
+}
+const char* const kBiasTest = R"(
+[residual.y]
+plugin = difference
+measured = y
+estimate = y_hat
+output = r
+window = 5
+
+[threshold.y]
+plugin = fixed_threshold
+lo = -0.5
+hi = 0.5
+
+[test.limits]
+residual = r
+threshold = threshold.y
+faults = bias
+
+[adapt.y]
+models = model.y
+interval = 50
+hold_off = 20
+dead_zone = 0
+)";
+
+TEST(Adaptation, TheGuardsKeepAFaultFromBeingLearnedAway) {
+  test::TempDir dir;
+  WriteRecordings(dir, 700, Biased, [](int k) { return k >= 300 && k < 500; });
+  auto guarded = Build(dir, kBiasTest);
+  RunResult result;
+  const auto events = EventsOf(*guarded, dir, &result);
+  ASSERT_EQ(result.metrics.episodes.size(), 1u);
+  const EpisodeResult& held = result.metrics.episodes[0];
+  EXPECT_TRUE(held.detected);
+  EXPECT_GT(held.held_share(), 0.99);
+  // No interval that holds a faulty sample ends in an update: nothing is gathered from the
+  // alarm to the hold-off after it.
+  for (const auto& line : events) {
+    if (line.find(",adapt") == std::string::npos) continue;
+    const int k = std::stoi(line);
+    EXPECT_TRUE(k < 300 || k >= 500 + 20 + 50) << line;
+  }
+
+  auto unguarded = Build(dir, std::string(kBiasTest) + "guards = false\n");
+  const MetricsSummary learned = unguarded->Run(1).metrics;
+  ASSERT_EQ(learned.episodes.size(), 1u);
+  EXPECT_TRUE(learned.episodes[0].detected);
+  EXPECT_LT(learned.episodes[0].held_share(), 0.9);  // the alarm drops as the bias is learned
+}
+
+TEST(Adaptation, EachRunStartsFromTheTrainedWeights) {
+  test::TempDir dir;
+  WriteRecordings(dir, 300, Steeper, [](int) { return false; });
+  const std::string keys = "\n[adapt.y]\nmodels = model.y\ninterval = 100\ndead_zone = 0\n";
+  auto chain = Build(dir, keys);
+  chain->Ready();
+  const Eigen::Vector2d trained = Weights(*chain);
+  const RunResult first = chain->Run(1);
+  const Eigen::Vector2d after_first = Weights(*chain);
+  const RunResult second = chain->Run(1);
+  EXPECT_NE(after_first, trained);
+  EXPECT_EQ(Weights(*chain), after_first);
+  EXPECT_EQ(first.adaptation, second.adaptation);
+  EXPECT_EQ(first.metrics.ToJson(), second.metrics.ToJson());
+
+  // The adapted model, saved, is a model file the plugin reads back.
+  const auto files = chain->SaveAdaptedModels(dir.path());
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0], dir / "model.y.json");
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  Config config = Config::FromText(kChain, "chain.ini", dir.path());
+  config.Override("model.y.file=" + (dir / "model.y.json").string());
+  auto from_file = Chain::Build(config, loader);
+  from_file->Ready();
+  EXPECT_EQ(Weights(*from_file), after_first);
+}
+
+TEST(Adaptation, BadSectionsAreConfigErrorsNamingThem) {
+  test::TempDir dir;
+  WriteRecordings(dir, 100, Steeper, [](int) { return false; });
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  const auto error = [&](const std::string& extra) {
+    return test::ConfigErrorOf([&] {
+      Chain::Build(Config::FromText(std::string(kChain) + extra, "chain.ini", dir.path()), loader);
+    });
+  };
+  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.z\n"),
+              HasSubstr("[adapt.y] models names 'model.z', which is not a [model.NAME] section"));
+  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\n[adapt.z]\nmodels = model.y\n"),
+              HasSubstr("which [adapt.y] adapts already"));
+  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\ninterval = 5\n"),
+              HasSubstr("[adapt.y] interval = 5 s is 5 samples of 1 s; an update needs at least 10"));
+  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\nintervall = 50\n"), HasSubstr("intervall"));
+  EXPECT_THAT(error("\n[adapt.y]\n"), HasSubstr("models"));
+}
+
+}  // namespace
+}  // namespace fdi
