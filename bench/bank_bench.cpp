@@ -9,8 +9,12 @@
 // of a sample does not depend on how well the weights fit) and calibrated on the config's 100
 // fault-free hours. BM_Chain runs Chain::Run over the 9000-sample test scenario per iteration,
 // without trace or event output; BM_Plant is its peer, the same ship_propulsion plugin made from
-// the same [plant] section, Start and 9000 Plant::Step calls per iteration. All repetitions are
-// interleaved in random order; main prints the medians, their ratio and the goal at the end.
+// the same [plant] section, Start and 9000 Plant::Step calls per iteration. BM_Adaptive is the
+// same chain with its three networks adapting online ([adapt.bank] of examples/ship/adaptive.ini:
+// 15 intervals of 600 s in the run, each ending in an update or a check). All repetitions are
+// interleaved in random order; main prints the medians, their ratios and the goals at the end:
+// at least 1 million samples per second with the plant, and adaptation costing at most 20 % of
+// the chain's throughput.
 //
 //   bank_bench [--benchmark_repetitions=N] [other Google Benchmark flags]
 
@@ -72,6 +76,12 @@ int Main(int argc, char** argv) {
             << " false alarms\n"
             << std::flush;
   fdi::Instance<fdi::Plant> plant = fdi::bench::MakePlant(loader, config);
+  fdi::Config adaptive_config = config;
+  adaptive_config.Override("adapt.bank.models=model.fuel model.hull model.pitch");
+  std::unique_ptr<fdi::Chain> adaptive = fdi::Chain::Build(adaptive_config, loader);
+  adaptive->Ready();
+  const fdi::RunResult adapted = adaptive->Run(seed);
+  std::cout << "adaptive run: " << adapted.adaptation.dump() << "\n" << std::flush;
 
   const auto add = [](const std::string& name, auto function, auto... args) {
     return benchmark::RegisterBenchmark(name.c_str(), function, args...)
@@ -82,6 +92,7 @@ int Main(int argc, char** argv) {
   };
   add("BM_Chain", fdi::bench::BM_ChainRun, chain.get(), seed, samples);
   add("BM_Plant", fdi::bench::BM_Plant, plant.get(), seed, samples);
+  add("BM_Adaptive", fdi::bench::BM_ChainRun, adaptive.get(), seed, samples);
 
   fdi::bench::MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
@@ -89,7 +100,8 @@ int Main(int argc, char** argv) {
 
   const double chain_s = reporter.Median("BM_Chain");
   const double plant_s = reporter.Median("BM_Plant");
-  if (std::isnan(chain_s) || std::isnan(plant_s)) return 0;
+  const double adaptive_s = reporter.Median("BM_Adaptive");
+  if (std::isnan(chain_s) || std::isnan(plant_s) || std::isnan(adaptive_s)) return 0;
   const auto n = static_cast<double>(samples);
   std::cout << "\nsummary (medians of the repetitions):\n"
             << Format("bank chain: %.3f M samples/s (%.1f ns/sample)\n", n / chain_s * 1e-6,
@@ -98,9 +110,15 @@ int Main(int argc, char** argv) {
                       plant_s * 1e9 / n)
             << Format("chain/plant time = %.2f; the bank's stages take %.1f ns/sample\n",
                       chain_s / plant_s, (chain_s - plant_s) * 1e9 / n)
+            << Format("adaptive bank chain: %.3f M samples/s (%.1f ns/sample)\n",
+                      n / adaptive_s * 1e-6, adaptive_s * 1e9 / n)
             << "goal bank chain at least 1 M samples/s: "
             << (n / chain_s >= 1e6 ? "met" : "NOT met")
-            << Format(" (%.3f M)\n", n / chain_s * 1e-6);
+            << Format(" (%.3f M)\n", n / chain_s * 1e-6)
+            << Format("adaptation costs %.1f %% of the chain's throughput (1 - static/adaptive "
+                      "time); goal at most 20 %%: ",
+                      100.0 * (1.0 - chain_s / adaptive_s))
+            << (1.0 - chain_s / adaptive_s <= 0.2 ? "met" : "NOT met") << "\n";
   return 0;
 }
 

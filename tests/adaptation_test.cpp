@@ -112,12 +112,26 @@ void Stack(int from, int to, double weight, double (*truth)(int), std::vector<Ei
   }
 }
 
-// argmin sum weight_k (w . [u_k 1] - y_k)^2 + mu n |w - w0|^2 by QR of the stacked system.
+// The envelope: the mean of [u 1]' [u 1] over the 400 training rows, plus 1e-6 of its mean
+// diagonal on the diagonal.
+Eigen::Matrix2d Envelope() {
+  Eigen::Matrix2d e = Eigen::Matrix2d::Zero();
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::Vector2d phi(U(k), 1.0);
+    e += phi * phi.transpose() / 400.0;
+  }
+  e.diagonal().array() += 1e-6 * e.diagonal().mean();
+  return e;
+}
+
+// argmin sum weight_k (w . [u_k 1] - y_k)^2 + mu n |L' (w - w0)|^2, with L L' the envelope, by QR
+// of the stacked system.
 Eigen::Vector2d DampedFit(std::vector<Eigen::RowVector2d> x, std::vector<double> y, double mu_n,
                           const Eigen::Vector2d& w0) {
+  const Eigen::Matrix2d lt = Envelope().llt().matrixL().transpose();
   for (int i = 0; i < 2; ++i) {
-    x.push_back(std::sqrt(mu_n) * Eigen::RowVector2d::Unit(i));
-    y.push_back(std::sqrt(mu_n) * w0[i]);
+    x.push_back(std::sqrt(mu_n) * lt.row(i));
+    y.push_back(std::sqrt(mu_n) * lt.row(i).dot(w0));
   }
   Eigen::MatrixXd a(static_cast<Eigen::Index>(x.size()), 2);
   Eigen::VectorXd b(static_cast<Eigen::Index>(y.size()));
@@ -138,6 +152,7 @@ TEST(Adaptation, AnUpdateIsTheDampedLeastSquaresFitOfTheIntervalAndTheReference)
   auto chain = Build(dir, R"(
 [adapt.y]
 models = model.y
+update = layer
 interval = 100
 rehearse = 0.5
 damping = 0.01
@@ -165,12 +180,66 @@ dead_zone = 0
   EXPECT_EQ(result.adaptation["model.y"]["intervals_without_update"], 1);
 }
 
+TEST(Adaptation, AGainUpdateScalesTheOutputAndShiftsItByTheBestGainAndOffset) {
+  test::TempDir dir;
+  WriteRecordings(dir, 200, Steeper, [](int) { return false; });
+  auto chain = Build(dir, R"(
+[adapt.y]
+models = model.y
+interval = 100
+damping = 0.01
+max_change = 100
+tolerance = 100
+dead_zone = 0
+)");
+  chain->Ready();
+  const Eigen::Vector2d w0 = Weights(*chain);
+  chain->Run(1);
+  // The new output is (1 + g) y0 + c, y0 = w0 . [u 1]: least squares in (g, c) over samples
+  // 100-199 and 0-99 (rehearsed at weight 1), damped by mu n times the mean square change
+  // g y0 + c over the training rows.
+  std::vector<Eigen::RowVector2d> x;
+  std::vector<double> y;
+  for (int k = 0; k < 200; ++k) {
+    const double y0 = w0[0] * U(k) + w0[1];
+    x.emplace_back(y0, 1.0);
+    y.push_back(Steeper(k) + Wiggle(k) - y0);
+  }
+  Eigen::Matrix2d damping = Eigen::Matrix2d::Zero();
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::Vector2d z(w0[0] * U(k) + w0[1], 1.0);
+    damping += z * z.transpose() / 400.0;
+  }
+  // (the envelope's small diagonal, seen through the gain and offset directions)
+  const double small = 1e-6 * Envelope().diagonal().mean() / (1.0 + 1e-6);
+  damping(0, 0) += small * w0.squaredNorm();
+  damping(0, 1) += small * w0[1];
+  damping(1, 0) += small * w0[1];
+  damping(1, 1) += small;
+  const Eigen::Matrix2d lt = damping.llt().matrixL().transpose();
+  for (int i = 0; i < 2; ++i) {
+    x.push_back(std::sqrt(0.01 * 200) * lt.row(i));
+    y.push_back(0.0);
+  }
+  Eigen::MatrixXd a(static_cast<Eigen::Index>(x.size()), 2);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(y.size()));
+  for (std::size_t r = 0; r < x.size(); ++r) {
+    a.row(static_cast<Eigen::Index>(r)) = x[r];
+    b[static_cast<Eigen::Index>(r)] = y[r];
+  }
+  const Eigen::Vector2d gc = a.colPivHouseholderQr().solve(b);
+  const Eigen::Vector2d adapted = Weights(*chain);
+  EXPECT_NEAR(adapted[0], (1.0 + gc[0]) * w0[0], 1e-9);
+  EXPECT_NEAR(adapted[1], (1.0 + gc[0]) * w0[1] + gc[1], 1e-9);
+  EXPECT_GT(gc[0], 0.05);  // the gain toward 2.2 / 2
+}
+
 TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
   test::TempDir dir;
   WriteRecordings(dir, 200, Steeper, [](int) { return false; });
   const std::string keys =
-      "\n[adapt.y]\nmodels = model.y\ninterval = 100\nrehearse = 0.5\ndamping = 0.01\n"
-      "tolerance = 100\ndead_zone = 0\n";
+      "\n[adapt.y]\nmodels = model.y\nupdate = layer\ninterval = 100\nrehearse = 0.5\n"
+      "damping = 0.01\ntolerance = 100\ndead_zone = 0\n";
   auto chain = Build(dir, keys + "max_change = 0.1\n");
   chain->Ready();
   const Eigen::Vector2d trained = Weights(*chain);
@@ -181,11 +250,11 @@ TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
   Stack(100, 200, 1.0, Steeper, x, y);
   Stack(0, 100, 0.5, Steeper, x, y);
   const Eigen::Vector2d step = DampedFit(x, y, 0.01 * 150, trained) - trained;
-  // The RMS change of the output over the weighted samples, in RMS errors of the trained
-  // weights on the reference (samples 0-99).
+  // The RMS change of the output over the training rows, in RMS errors of the trained weights
+  // on the reference (samples 0-99).
   double change = 0.0, reference = 0.0;
-  for (std::size_t r = 0; r < x.size(); ++r) change += std::pow(x[r].dot(step), 2);
-  change = std::sqrt(change / 150.0);
+  for (int k = 0; k < 400; ++k) change += std::pow(step[0] * U(k) + step[1], 2) / 400.0;
+  change = std::sqrt(change + 1e-6 * Envelope().diagonal().mean() / (1.0 + 1e-6) * step.squaredNorm());
   for (int k = 0; k < 100; ++k) {
     reference += std::pow(trained[0] * U(k) + trained[1] - Steeper(k) - Wiggle(k), 2);
   }
@@ -248,6 +317,8 @@ models = model.y
 interval = 50
 hold_off = 20
 dead_zone = 0
+damping = 0.001
+rehearse = 0.2
 )";
 
 TEST(Adaptation, TheGuardsKeepAFaultFromBeingLearnedAway) {

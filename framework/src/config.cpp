@@ -294,9 +294,13 @@ Config& Config::Add(std::string_view section, std::string_view key, std::string_
 }
 
 void Config::Override(std::string_view assignment) {
+  Override(assignment, fs::current_path(), "--set " + Printable(std::string(assignment)));
+}
+
+void Config::Override(std::string_view assignment, const fs::path& base_dir,
+                      const std::string& origin) {
   const std::string text(assignment);
   const auto eq = text.find('=');
-  const std::string origin = "--set " + Printable(text);
   CheckValue(text, origin);
   if (eq == std::string::npos) {
     throw ConfigError(origin + ": expected section.key=value, for example --set run.seed=3.");
@@ -314,8 +318,8 @@ void Config::Override(std::string_view assignment) {
   }
   ConfigSection& s = Section(full.substr(0, dot), origin);
   std::erase_if(s.entries, [&](const ConfigEntry& e) { return e.key == key; });
-  s.entries.push_back(ConfigEntry{key, parse::Trim(std::string_view(text).substr(eq + 1)), origin,
-                                  fs::current_path()});
+  s.entries.push_back(
+      ConfigEntry{key, parse::Trim(std::string_view(text).substr(eq + 1)), origin, base_dir});
 }
 
 const ConfigSection* Config::Find(std::string_view section) const {

@@ -66,8 +66,12 @@ class FDI_EXPORT Config {
   Config& Add(std::string_view section, std::string_view key, std::string_view value);
 
   /// Applies `section.key=value` (from `--set`); the section is created when absent. A repeatable
-  /// key's values are replaced, not appended.
+  /// key's values are replaced, not appended. A relative path in the value is taken from the
+  /// current folder.
   void Override(std::string_view assignment);
+  /// The same, a relative path taken from `base_dir`, messages naming `origin`.
+  void Override(std::string_view assignment, const std::filesystem::path& base_dir,
+                const std::string& origin);
 
   const std::string& name() const { return name_; }
   const std::filesystem::path& base_dir() const { return base_dir_; }

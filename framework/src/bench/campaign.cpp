@@ -152,8 +152,12 @@ void ReadChain(const Config& config, const std::string& section,
                       c.GetPath("config").string() + "': " + e.what());
   }
   for (const auto& assignment : sets) base.Override(assignment);
+  // A chain's own overrides are the campaign file's: relative paths from its folder.
   if (c.Has("set")) {
-    for (const auto& assignment : c.GetAll("set")) base.Override(assignment);
+    for (const auto& assignment : c.GetAll("set")) {
+      base.Override(assignment, config.base_dir(), config.Origin(section) + ": [" + section +
+                                                       "] set = " + Printable(assignment));
+    }
   }
   if (c.Has("sweep") != c.Has("values")) {
     throw ConfigError(config.Origin(section) + ": [" + section +

@@ -23,27 +23,34 @@ const ParamSchema& AdaptSchema() {
           "After any alarm, nothing is gathered for this long (the interval under way is "
           "dropped at the alarm)")
         .Min(0);
-    s.Add("damping", 0.001, "1",
-          "Levenberg-Marquardt damping of each update toward the current weights, per sample")
+    s.Add("damping", 0.1, "1",
+          "Levenberg-Marquardt damping of each update: the weight of its mean square change of "
+          "the output over the training data against the mean square error per sample")
         .Min(1e-12);
     s.Add("max_change", 0.5, "1",
-          "Bound on each update's RMS change of the output, in RMS errors of the model on the "
-          "reference intervals; a larger update is scaled down to it")
+          "Bound on each update's RMS change of the output over the training data, in RMS "
+          "errors of the model on the reference intervals; a larger update is scaled down to it")
         .Min(1e-12);
     s.Add("tolerance", 0.05, "1",
           "An update is rejected when it raises the mean square error on the reference "
           "intervals by more than this share")
         .Min(0);
-    s.Add("dead_zone", 0.1, "1",
-          "No update while the interval's mean error stays within this many RMS errors of the "
-          "model on the reference intervals")
+    s.Add("dead_zone", 2.0, "1",
+          "No update while the interval's mean error stays within this many times its healthy "
+          "spread (the RMS of the trained model's mean error over intervals of its training "
+          "data)")
         .Min(0);
-    s.Add("rehearse", 0.2, "1",
+    s.Add("rehearse", 1.0, "1",
           "Weight of the reference intervals' samples in each update's fit, against 1 for the "
           "new interval's (0: fit the new interval alone)")
         .Min(0)
         .Max(1);
-    s.Add("reference", 24, "", "Accepted intervals retained as the reference set").Min(1).Max(1000);
+    s.Add("reference", 6, "", "Accepted intervals retained as the reference set").Min(1).Max(1000);
+    s.Add("update", "gain", "",
+          "What an update may change: gain (each output's gain and offset: a change in "
+          "proportion to the output, carried over the whole envelope) or layer (every weight of "
+          "the output layer: free where the data are, held elsewhere)")
+        .Choices({"gain", "layer"});
     s.Add("guards", true, "",
           "Pause at alarms and for the hold-off, bound each update, reject one that worsens the "
           "reference (false: adapt on everything, to show what the guards buy)");
@@ -133,6 +140,7 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
     s.reference = static_cast<std::size_t>(p.GetInt("reference"));
     s.rehearse = p.GetDouble("rehearse");
     s.guards = p.GetBool("guards");
+    s.gain_only = p.GetString("update") == "gain";
     if (s.models.empty()) {
       throw ConfigError(config.Origin(section) + ": [" + section +
                         "] models is empty: name the [model.NAME] sections to adapt.");
@@ -183,10 +191,10 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
   }
 }
 
-void Adaptation::Prepare(std::vector<Slot>& slots) {
+void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
   if (prepared_) return;
   for (Adapted& a : models_) {
-    const Model& model = ModelOf(slots[a.slot]);
+    auto& model = static_cast<Model&>(*slots[a.slot].stage);
     if (!model.adaptable()) {
       throw ConfigError("[" + a.settings->section + "] adapts " + model.who() +
                         ", whose plugin does not let its last layer be updated.");
@@ -206,6 +214,53 @@ void Adaptation::Prepare(std::vector<Slot>& slots) {
     a.scale = view.output_scale;
     a.phi = Eigen::VectorXd::Zero(features);
     a.t = Eigen::VectorXd::Zero(m);
+    // The envelope, the mean of phi phi' over the model's training rows (held-out rows
+    // included), with a little of the identity so that a direction no row excites is still
+    // held; and the healthy spread of an interval's mean error, the RMS of the trained model's
+    // mean error over consecutive blocks of `interval` rows of the same data.
+    if (!data.has_data()) {
+      throw ConfigError("[" + a.settings->section + "] adapts " + model.who() +
+                        ", and measures each update against the model's training data: the "
+                        "chain needs its [train] section and data.");
+    }
+    const TrainingSet set = data.Assemble(model);
+    a.envelope = Eigen::MatrixXd::Zero(features, features);
+    std::vector<double> y(static_cast<std::size_t>(m));
+    Eigen::VectorXd block = Eigen::VectorXd::Zero(m), spread = Eigen::VectorXd::Zero(m);
+    std::int64_t rows = 0, in_block = 0, blocks = 0;
+    for (const auto& [x, targets] : {std::pair{&set.inputs, &set.targets},
+                                     std::pair{&set.validation_inputs, &set.validation_targets}}) {
+      for (Eigen::Index r = 0; r < x->rows(); ++r) {
+        const Eigen::VectorXd in = x->row(r).transpose();
+        const std::span<const double> span(in.data(), static_cast<std::size_t>(in.size()));
+        model.Predict(span, y);
+        model.OutputLayerInputs(
+            span, std::span<double>(a.phi.data(), static_cast<std::size_t>(features - 1)));
+        a.phi[features - 1] = 1.0;
+        a.envelope.selfadjointView<Eigen::Lower>().rankUpdate(a.phi);
+        ++rows;
+        for (Eigen::Index j = 0; j < m; ++j) {
+          block[j] += a.trained.row(j).dot(a.phi) - ((*targets)(r, j) - a.offset[j]) / a.scale[j];
+        }
+        if (++in_block == a.settings->interval) {
+          spread += (block / static_cast<double>(in_block)).cwiseAbs2();
+          block.setZero();
+          in_block = 0;
+          ++blocks;
+        }
+      }
+    }
+    if (blocks < 2) {
+      throw ConfigError("[" + a.settings->section + "] interval = " +
+                        std::to_string(a.settings->interval) + " samples: the training data of " +
+                        model.who() + " hold " + std::to_string(rows) +
+                        " rows, fewer than two intervals, so the healthy spread of an interval's "
+                        "mean error cannot be measured; shorten the interval or add data.");
+    }
+    a.envelope.triangularView<Eigen::StrictlyUpper>() = a.envelope.transpose();
+    a.envelope /= static_cast<double>(rows);
+    a.envelope.diagonal().array() += 1e-6 * a.envelope.diagonal().mean();
+    a.healthy = (spread / static_cast<double>(blocks)).cwiseSqrt().cwiseMax(1e-12);
   }
   prepared_ = true;
 }
@@ -280,31 +335,45 @@ void Adaptation::Finish(Adapted& a, std::int64_t k, double t, std::vector<Slot>&
   for (const auto& r : a.reference) reference.Add(r);
   const Eigen::VectorXd rms = reference.Mse(a.weights).cwiseSqrt().cwiseMax(1e-12);
   const Eigen::VectorXd mean = interval.MeanError(a.weights);
-  const double offset = (mean.cwiseAbs().array() / rms.array()).maxCoeff();
+  const double offset = (mean.cwiseAbs().array() / a.healthy.array()).maxCoeff();
   if (offset <= s.dead_zone) {
     retain(std::move(interval));
     ++a.idle;
     return;
   }
-  // One damped least-squares step on this interval and the reference: the weights w_j of
-  // output j solve (A + mu n I) w_j = b_j + mu n w0_j, the minimum of the squared error plus
-  // mu n |w_j - w0_j|^2.
+  // One damped least-squares step on this interval and the reference. The damping is measured
+  // where the model works, over its whole training envelope: with E the mean of phi phi' over the
+  // training data, |E^(1/2) d|^2 is the mean square change there of an output whose weights move
+  // by d. The step d_j of output j, within the columns of V_j (every weight, or the gain and the
+  // offset: the current weights w_j and the bias), is V_j x with
+  //   V_j' (A + mu n E) V_j x = V_j' (b_j - A w_j),
+  // the minimum of the squared error plus mu n times that change.
   LeastSquaresSums fit = reference;
   fit.Scale(s.rehearse);
   fit.Add(interval);
   const double mu = s.damping * fit.weighted_n;
-  Eigen::MatrixXd normal = fit.a;
-  normal.diagonal().array() += mu;
-  const Eigen::LDLT<Eigen::MatrixXd> solver(normal);
-  const Eigen::MatrixXd solved = solver.solve(fit.b + mu * a.weights.transpose()).transpose();
-  Eigen::MatrixXd step = solved - a.weights;
-  // The RMS change of each output over the samples fitted, in RMS errors on the reference.
+  const Eigen::MatrixXd normal = fit.a + mu * a.envelope;
+  const Eigen::Index features = a.weights.cols();
+  Eigen::MatrixXd step(a.weights.rows(), features);
+  for (Eigen::Index j = 0; j < a.weights.rows(); ++j) {
+    const Eigen::VectorXd w = a.weights.row(j).transpose();
+    Eigen::MatrixXd v;
+    if (s.gain_only) {
+      v = Eigen::MatrixXd::Zero(features, 2);
+      v.col(0) = w;
+      v(features - 1, 1) = 1.0;
+    } else {
+      v = Eigen::MatrixXd::Identity(features, features);
+    }
+    const Eigen::MatrixXd reduced = v.transpose() * normal * v;
+    const Eigen::VectorXd x = reduced.ldlt().solve(v.transpose() * (fit.b.col(j) - fit.a * w));
+    step.row(j) = (v * x).transpose();
+  }
+  // The RMS change of each output over the training envelope, in RMS errors on the reference.
   double change = 0.0;
   for (Eigen::Index j = 0; j < step.rows(); ++j) {
     const Eigen::VectorXd d = step.row(j).transpose();
-    change = std::max(change, std::sqrt(std::max(0.0, d.dot(fit.a * d)) /
-                                        fit.weighted_n) /
-                                  rms[j]);
+    change = std::max(change, std::sqrt(std::max(0.0, d.dot(a.envelope * d))) / rms[j]);
   }
   bool bounded = false;
   if (s.guards && change > s.max_change) {

@@ -23,6 +23,7 @@
 #include "fdi/config.hpp"
 #include "fdi/params.hpp"
 #include "stages.hpp"
+#include "training.hpp"
 #include "wiring.hpp"
 
 namespace fdi {
@@ -65,6 +66,7 @@ struct AdaptSettings {
   std::size_t reference = 0;  // intervals retained
   double rehearse = 1.0;
   bool guards = true;
+  bool gain_only = true;  // update = gain: each step within span{w_j, bias}
 };
 
 /// Every [adapt.NAME] section of a chain, bound to its slots and bus.
@@ -78,7 +80,8 @@ class Adaptation {
   bool empty() const { return models_.empty(); }
   /// Remembers each model's last layer as loaded or trained (after the chain is ready); throws
   /// ConfigError for a model that cannot adapt.
-  void Prepare(std::vector<Slot>& slots);
+  /// The envelope and the healthy spread of each model come from its training rows in `data`.
+  void Prepare(std::vector<Slot>& slots, const TrainingData& data);
   /// Before a run: each model back to what Prepare remembered, every sum cleared.
   void Reset(std::vector<Slot>& slots);
   /// After the decision judged sample k: gathers this sample and ends an interval when it is
@@ -101,6 +104,8 @@ class Adaptation {
     Eigen::VectorXd offset, scale;       // of the view's outputs
     Eigen::MatrixXd trained;             // the last layer as prepared (m x P, bias last)
     Eigen::MatrixXd weights;             // the last layer now
+    Eigen::MatrixXd envelope;            // mean phi phi' over the training rows (P x P)
+    Eigen::VectorXd healthy;             // RMS of the trained model's interval mean errors
     Eigen::VectorXd phi, t;              // workspace
     LeastSquaresSums interval;
     std::deque<LeastSquaresSums> reference;

@@ -191,7 +191,7 @@ void Chain::Ready() {
   chain::BindAndPrepare(impl_->slots, impl_->sample_period);
   chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period,
                    impl_->run_params.GetBool("restart_after_warmup"));
-  impl_->adaptation->Prepare(impl_->slots);
+  impl_->adaptation->Prepare(impl_->slots, *impl_->training);
   impl_->ready = true;
 }
 
