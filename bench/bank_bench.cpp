@@ -113,11 +113,11 @@ int Main(int argc, char** argv) {
             << Format("adaptive bank chain: %.3f M samples/s (%.1f ns/sample)\n",
                       n / adaptive_s * 1e-6, adaptive_s * 1e9 / n)
             << "goal bank chain at least 1 M samples/s: "
-            << (n / chain_s >= 1e6 ? "met" : "NOT met")
-            << Format(" (%.3f M)\n", n / chain_s * 1e-6)
-            << Format("adaptation costs %.1f %% of the chain's throughput (1 - static/adaptive "
-                      "time); goal at most 20 %%: ",
-                      100.0 * (1.0 - chain_s / adaptive_s))
+            << (n / chain_s >= 1e6 ? "met" : "NOT met") << Format(" (%.3f M)\n", n / chain_s * 1e-6)
+            << Format(
+                   "adaptation costs %.1f %% of the chain's throughput (1 - static/adaptive "
+                   "time); goal at most 20 %%: ",
+                   100.0 * (1.0 - chain_s / adaptive_s))
             << (1.0 - chain_s / adaptive_s <= 0.2 ? "met" : "NOT met") << "\n";
   return 0;
 }

@@ -37,7 +37,8 @@ template <class Truth, class Fault>
 void WriteRecordings(const test::TempDir& dir, int rows, Truth truth, Fault fault) {
   std::ostringstream train, test;
   train << "t,u,y\n";
-  for (int k = 0; k < 400; ++k) train << k << "," << U(k) << "," << 2 * U(k) + 1 + Wiggle(k) << "\n";
+  for (int k = 0; k < 400; ++k)
+    train << k << "," << U(k) << "," << 2 * U(k) + 1 + Wiggle(k) << "\n";
   test.precision(17);
   test << "t,u,y,fault_bias\n";
   for (int k = 0; k < rows; ++k) {
@@ -104,8 +105,8 @@ std::vector<std::string> EventsOf(Chain& chain, const test::TempDir& dir, RunRes
 }
 
 // The rows [u 1] and targets y of test samples [from, to), each times sqrt(weight).
-void Stack(int from, int to, double weight, double (*truth)(int), std::vector<Eigen::RowVector2d>& x,
-           std::vector<double>& y) {
+void Stack(int from, int to, double weight, double (*truth)(int),
+           std::vector<Eigen::RowVector2d>& x, std::vector<double>& y) {
   for (int k = from; k < to; ++k) {
     x.emplace_back(std::sqrt(weight) * U(k), std::sqrt(weight));
     y.push_back(std::sqrt(weight) * (truth(k) + Wiggle(k)));
@@ -254,7 +255,8 @@ TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
   // on the reference (samples 0-99).
   double change = 0.0, reference = 0.0;
   for (int k = 0; k < 400; ++k) change += std::pow(step[0] * U(k) + step[1], 2) / 400.0;
-  change = std::sqrt(change + 1e-6 * Envelope().diagonal().mean() / (1.0 + 1e-6) * step.squaredNorm());
+  change =
+      std::sqrt(change + 1e-6 * Envelope().diagonal().mean() / (1.0 + 1e-6) * step.squaredNorm());
   for (int k = 0; k < 100; ++k) {
     reference += std::pow(trained[0] * U(k) + trained[1] - Steeper(k) - Wiggle(k), 2);
   }
@@ -386,8 +388,9 @@ TEST(Adaptation, BadSectionsAreConfigErrorsNamingThem) {
               HasSubstr("[adapt.y] models names 'model.z', which is not a [model.NAME] section"));
   EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\n[adapt.z]\nmodels = model.y\n"),
               HasSubstr("which [adapt.y] adapts already"));
-  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\ninterval = 5\n"),
-              HasSubstr("[adapt.y] interval = 5 s is 5 samples of 1 s; an update needs at least 10"));
+  EXPECT_THAT(
+      error("\n[adapt.y]\nmodels = model.y\ninterval = 5\n"),
+      HasSubstr("[adapt.y] interval = 5 s is 5 samples of 1 s; an update needs at least 10"));
   EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\nintervall = 50\n"), HasSubstr("intervall"));
   EXPECT_THAT(error("\n[adapt.y]\n"), HasSubstr("models"));
 }

@@ -128,7 +128,8 @@ TEST(Bench, FiguresPerChainAndFaultMatchHandComputation) {
 
   std::ostringstream table;
   PrintBenchTable(table, f);
-  EXPECT_THAT(table.str(), HasSubstr("| a | gain | 3 | 3 | 3 | 1 | 20 | 28 | 0.667 | 0.667 | 3 | 1.5 |"));
+  EXPECT_THAT(table.str(),
+              HasSubstr("| a | gain | 3 | 3 | 3 | 1 | 20 | 28 | 0.667 | 0.667 | 3 | 1.5 |"));
   EXPECT_THAT(table.str(), HasSubstr("| a | sensor | 3 | 1 | 0 | 0 | - | - | - |"));
 }
 

@@ -368,8 +368,7 @@ TEST(Metrics, ToJsonKeysAndNullHandling) {
   std::set<std::string> episode_keys;
   for (const auto& item : detected.items()) episode_keys.insert(item.key());
   EXPECT_EQ(episode_keys, (std::set<std::string>{"fault", "start_s", "end_s", "detected", "delay_s",
-                                                 "alarm_s",
-                                                 "isolated_as"}));
+                                                 "alarm_s", "isolated_as"}));
   EXPECT_EQ(detected["fault"], "a");
   EXPECT_DOUBLE_EQ(detected["start_s"].get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(detected["end_s"].get<double>(), 3.0);

@@ -304,9 +304,8 @@ DriftSpec Drift(const Line& line, double duration) {
     for (const auto& k : known) names += " " + k.first;
     usage("unknown parameter " + Quote(d.parameter) + "; a drift changes one of:" + names);
   }
-  const Field start = field("START", words[1], "a time >= 0", [&](double v) {
-    return v >= 0.0 && v < duration;
-  });
+  const Field start =
+      field("START", words[1], "a time >= 0", [&](double v) { return v >= 0.0 && v < duration; });
   const Field length = field("DURATION", words[2], "a time > 0",
                              [](double v) { return v > 0.0 && std::isfinite(v); });
   // The parameter must stay positive: a change of -100 % or less would stop the plant.

@@ -359,8 +359,7 @@ TEST(ShipPropulsion, EachDriftSettlesOnTheSteadyStateOfTheDriftedPlant) {
 }
 
 TEST(ShipPropulsion, DriftChannelsLogEachParametersFactor) {
-  const Trace trace =
-      Simulate(Separate(2000, "drift = k_r 100 1000 0.2\ndrift = k_q 0 500 0.1\n"));
+  const Trace trace = Simulate(Separate(2000, "drift = k_r 100 1000 0.2\ndrift = k_q 0 500 0.1\n"));
   EXPECT_THAT(trace.names, ::testing::Contains("drift_k_r"));
   EXPECT_THAT(trace.names, ::testing::Not(::testing::Contains("drift_k_y")));
   EXPECT_EQ(trace.At("drift_k_r", 50), 1.0);

@@ -155,8 +155,8 @@ void ReadChain(const Config& config, const std::string& section,
   // A chain's own overrides are the campaign file's: relative paths from its folder.
   if (c.Has("set")) {
     for (const auto& assignment : c.GetAll("set")) {
-      base.Override(assignment, config.base_dir(), config.Origin(section) + ": [" + section +
-                                                       "] set = " + Printable(assignment));
+      base.Override(assignment, config.base_dir(),
+                    config.Origin(section) + ": [" + section + "] set = " + Printable(assignment));
     }
   }
   if (c.Has("sweep") != c.Has("values")) {

@@ -72,9 +72,9 @@ std::string BenchCsv(const std::vector<BenchFigures>& figures) {
            std::to_string(f.episodes) + "," + std::to_string(f.detected) + "," +
            Full(f.detection_rate) + "," + Full(f.median_delay_s) + "," + Full(f.p90_delay_s) + "," +
            Full(f.isolation_accuracy) + "," + Full(f.held_rate) + "," +
-           std::to_string(f.false_alarms) + "," +
-           Full(f.fault_free_h) + "," + Full(f.false_alarms_per_hour) + "," + Full(f.blind_share) +
-           "," + Full(f.us_per_sample) + "\n";
+           std::to_string(f.false_alarms) + "," + Full(f.fault_free_h) + "," +
+           Full(f.false_alarms_per_hour) + "," + Full(f.blind_share) + "," + Full(f.us_per_sample) +
+           "\n";
   }
   return csv;
 }
@@ -314,7 +314,8 @@ std::string DrawPlots(const fs::path& folder, std::size_t chains) {
 
 void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures) {
   out << "| chain | fault | runs | episodes | detected | detection rate | median delay [s] | "
-         "p90 delay [s] | isolated right | alarm held | false alarms | false alarms / h | blind share | "
+         "p90 delay [s] | isolated right | alarm held | false alarms | false alarms / h | blind "
+         "share | "
          "us / sample |\n"
       << "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
          "| ---: |\n";
@@ -322,8 +323,8 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchFigures>& figures
     out << "| " << f.chain << " | " << (f.fault.empty() ? "-" : f.fault) << " | " << f.runs << " | "
         << f.episodes << " | " << f.detected << " | " << Number(f.detection_rate) << " | "
         << Number(f.median_delay_s, 6) << " | " << Number(f.p90_delay_s, 6) << " | "
-        << Number(f.isolation_accuracy) << " | " << Number(f.held_rate) << " | " << f.false_alarms << " | "
-        << Number(f.false_alarms_per_hour) << " | " << Number(f.blind_share) << " | "
+        << Number(f.isolation_accuracy) << " | " << Number(f.held_rate) << " | " << f.false_alarms
+        << " | " << Number(f.false_alarms_per_hour) << " | " << Number(f.blind_share) << " | "
         << Number(f.us_per_sample) << " |\n";
   }
 }

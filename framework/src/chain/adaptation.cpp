@@ -19,7 +19,7 @@ const ParamSchema& AdaptSchema() {
           "Fault-free time gathered before each update: at its end, a mean error off zero "
           "updates the model")
         .Min(1e-9);
-    s.Add("hold_off", 1800.0, "s",
+    s.Add("hold_off", 600.0, "s",
           "After any alarm, nothing is gathered for this long (the interval under way is "
           "dropped at the alarm)")
         .Min(0);
@@ -99,7 +99,8 @@ Eigen::VectorXd LeastSquaresSums::MeanError(const Eigen::MatrixXd& w) const {
   const Eigen::VectorXd sum_phi = a.row(last).transpose();
   Eigen::VectorXd mean(w.rows());
   for (Eigen::Index j = 0; j < w.rows(); ++j) {
-    mean[j] = (w.row(j).dot(sum_phi) - b(last, j)) / static_cast<double>(std::max<std::int64_t>(n, 1));
+    mean[j] =
+        (w.row(j).dot(sum_phi) - b(last, j)) / static_cast<double>(std::max<std::int64_t>(n, 1));
   }
   return mean;
 }
@@ -146,20 +147,19 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
                         "] models is empty: name the [model.NAME] sections to adapt.");
     }
     if (s.interval < 10) {
-      throw ConfigError(config.Origin(section) + ": [" + section + "] interval = " +
-                        parse::Format(p.GetDouble("interval")) + " s is " + std::to_string(s.interval) +
-                        " samples of " + parse::Format(sample_period) +
+      throw ConfigError(config.Origin(section) + ": [" + section +
+                        "] interval = " + parse::Format(p.GetDouble("interval")) + " s is " +
+                        std::to_string(s.interval) + " samples of " + parse::Format(sample_period) +
                         " s; an update needs at least 10.");
     }
     settings_.push_back(std::move(s));
   }
   for (const AdaptSettings& s : settings_) {
     for (const std::string& name : s.models) {
-      const std::string where = config.Origin(s.section) + ": [" + s.section + "] models names '" +
-                                name + "'";
-      const auto it = std::find_if(slots.begin(), slots.end(), [&](const Slot& slot) {
-        return slot.stage->section() == name;
-      });
+      const std::string where =
+          config.Origin(s.section) + ": [" + s.section + "] models names '" + name + "'";
+      const auto it = std::find_if(slots.begin(), slots.end(),
+                                   [&](const Slot& slot) { return slot.stage->section() == name; });
       if (it == slots.end() || it->stage->role() != Role::kModel) {
         throw ConfigError(where + ", which is not a [model.NAME] section of this chain.");
       }
@@ -251,11 +251,11 @@ void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
       }
     }
     if (blocks < 2) {
-      throw ConfigError("[" + a.settings->section + "] interval = " +
-                        std::to_string(a.settings->interval) + " samples: the training data of " +
-                        model.who() + " hold " + std::to_string(rows) +
-                        " rows, fewer than two intervals, so the healthy spread of an interval's "
-                        "mean error cannot be measured; shorten the interval or add data.");
+      throw ConfigError(
+          "[" + a.settings->section + "] interval = " + std::to_string(a.settings->interval) +
+          " samples: the training data of " + model.who() + " hold " + std::to_string(rows) +
+          " rows, fewer than two intervals, so the healthy spread of an interval's "
+          "mean error cannot be measured; shorten the interval or add data.");
     }
     a.envelope.triangularView<Eigen::StrictlyUpper>() = a.envelope.transpose();
     a.envelope /= static_cast<double>(rows);
@@ -296,7 +296,8 @@ void Adaptation::Observe(std::int64_t k, double t, const Wiring& wiring, std::ve
     if (k < a.hold_until || blind) continue;
     const Slot& slot = slots[a.slot];
     const Eigen::Index p = a.phi.size() - 1;
-    ModelOf(slot).OutputLayerInputs(slot.in, std::span<double>(a.phi.data(), static_cast<std::size_t>(p)));
+    ModelOf(slot).OutputLayerInputs(slot.in,
+                                    std::span<double>(a.phi.data(), static_cast<std::size_t>(p)));
     a.phi[p] = 1.0;
     for (Eigen::Index j = 0; j < a.t.size(); ++j) {
       a.t[j] = (wiring.bus[static_cast<std::size_t>(a.targets[static_cast<std::size_t>(j)])] -

@@ -37,10 +37,10 @@ const ParamSchema& AdaptSchema();
 /// The least-squares sums of one interval, in the model's scaled output units: phi has a last
 /// entry 1 (the bias).
 struct LeastSquaresSums {
-  Eigen::MatrixXd a;   // sum phi phi'       (P x P)
-  Eigen::MatrixXd b;   // sum phi t'         (P x m)
-  Eigen::VectorXd c;   // sum t .* t         (m)
-  std::int64_t n = 0;  // samples
+  Eigen::MatrixXd a;        // sum phi phi'       (P x P)
+  Eigen::MatrixXd b;        // sum phi t'         (P x m)
+  Eigen::VectorXd c;        // sum t .* t         (m)
+  std::int64_t n = 0;       // samples
   double weighted_n = 0.0;  // samples times their weights (Scale)
 
   void Reset(Eigen::Index features, Eigen::Index outputs);
@@ -87,8 +87,8 @@ class Adaptation {
   /// After the decision judged sample k: gathers this sample and ends an interval when it is
   /// full. `alarm`: any test alarms.
   /// `blind`: a gate is closed (the sample is skipped).
-  void Observe(std::int64_t k, double t, const Wiring& wiring, std::vector<Slot>& slots,
-               bool alarm, bool blind, EventWriter* events);
+  void Observe(std::int64_t k, double t, const Wiring& wiring, std::vector<Slot>& slots, bool alarm,
+               bool blind, EventWriter* events);
   /// Per adapted model: the updates accepted, bounded and rejected in the last run.
   nlohmann::json Report() const;
   /// The sections of the adapted models.
@@ -99,7 +99,7 @@ class Adaptation {
     const AdaptSettings* settings = nullptr;
     std::string model;  // its section
     std::size_t slot = 0;
-    std::vector<int> targets;  // bus channels
+    std::vector<int> targets;            // bus channels
     std::vector<std::size_t> consumers;  // slots that read the model's network
     Eigen::VectorXd offset, scale;       // of the view's outputs
     Eigen::MatrixXd trained;             // the last layer as prepared (m x P, bias last)

@@ -272,8 +272,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
       for (std::size_t j = 0; j < residuals.size(); ++j) residuals[j] = w.bus[read.residuals[j]];
       metrics.Observe(t, flags, verdict.alarm, verdict.isolated, verdict.blind, warmup, residuals);
       if (!warmup && !impl.adaptation->empty()) {
-        impl.adaptation->Observe(k, t, w, impl.slots, verdict.alarm, verdict.blind,
-                                 outputs.events);
+        impl.adaptation->Observe(k, t, w, impl.slots, verdict.alarm, verdict.blind, outputs.events);
       }
       if (outputs.traces != nullptr) outputs.traces->Write(w.bus);
     }
