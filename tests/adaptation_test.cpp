@@ -104,6 +104,10 @@ std::vector<std::string> EventsOf(Chain& chain, const test::TempDir& dir, RunRes
   return lines;
 }
 
+double Steeper(int k) {
+  return 2.2 * U(k) + 1.0;  // the gain has drifted from 2 to 2.2
+}
+
 // The rows [u 1] and targets y of test samples [from, to), each times sqrt(weight).
 void Stack(int from, int to, double weight, double (*truth)(int),
            std::vector<Eigen::RowVector2d>& x, std::vector<double>& y) {
@@ -125,15 +129,8 @@ Eigen::Matrix2d Envelope() {
   return e;
 }
 
-// argmin sum weight_k (w . [u_k 1] - y_k)^2 + mu n |L' (w - w0)|^2, with L L' the envelope, by QR
-// of the stacked system.
-Eigen::Vector2d DampedFit(std::vector<Eigen::RowVector2d> x, std::vector<double> y, double mu_n,
-                          const Eigen::Vector2d& w0) {
-  const Eigen::Matrix2d lt = Envelope().llt().matrixL().transpose();
-  for (int i = 0; i < 2; ++i) {
-    x.push_back(std::sqrt(mu_n) * lt.row(i));
-    y.push_back(std::sqrt(mu_n) * lt.row(i).dot(w0));
-  }
+// The least-squares solution of the rows x and targets y, by QR.
+Eigen::Vector2d Solve(const std::vector<Eigen::RowVector2d>& x, const std::vector<double>& y) {
   Eigen::MatrixXd a(static_cast<Eigen::Index>(x.size()), 2);
   Eigen::VectorXd b(static_cast<Eigen::Index>(y.size()));
   for (std::size_t r = 0; r < x.size(); ++r) {
@@ -143,8 +140,25 @@ Eigen::Vector2d DampedFit(std::vector<Eigen::RowVector2d> x, std::vector<double>
   return a.colPivHouseholderQr().solve(b);
 }
 
-double Steeper(int k) {
-  return 2.2 * U(k) + 1.0;  // the gain has drifted from 2 to 2.2
+// argmin sum weight_k (w . [u_k 1] - y_k)^2 + mu n |L' (w - w0)|^2, with L L' the envelope, by QR
+// of the stacked system.
+Eigen::Vector2d DampedFit(std::vector<Eigen::RowVector2d> x, std::vector<double> y, double mu_n,
+                          const Eigen::Vector2d& w0) {
+  const Eigen::Matrix2d lt = Envelope().llt().matrixL().transpose();
+  for (int i = 0; i < 2; ++i) {
+    x.push_back(std::sqrt(mu_n) * lt.row(i));
+    y.push_back(std::sqrt(mu_n) * lt.row(i).dot(w0));
+  }
+  return Solve(x, y);
+}
+
+// The first layer update of the tests below: samples 0-99 make the reference; at 199 the update
+// fits 100-199 and, at weight 0.5, 0-99, damped by 0.01 per sample (n = 150).
+Eigen::Vector2d LayerFitAt199(const Eigen::Vector2d& trained, std::vector<Eigen::RowVector2d>& x) {
+  std::vector<double> y;
+  Stack(100, 200, 1.0, Steeper, x, y);
+  Stack(0, 100, 0.5, Steeper, x, y);
+  return DampedFit(x, y, 0.01 * 150, trained);
 }
 
 TEST(Adaptation, AnUpdateIsTheDampedLeastSquaresFitOfTheIntervalAndTheReference) {
@@ -165,12 +179,8 @@ dead_zone = 0
   const Eigen::Vector2d trained = Weights(*chain);
   RunResult result;
   const auto events = EventsOf(*chain, dir, &result);
-  // Samples 0-99 make the reference; at 199 the update fits 100-199 and, at weight 0.5, 0-99.
   std::vector<Eigen::RowVector2d> x;
-  std::vector<double> y;
-  Stack(100, 200, 1.0, Steeper, x, y);
-  Stack(0, 100, 0.5, Steeper, x, y);
-  const Eigen::Vector2d expected = DampedFit(x, y, 0.01 * 150, trained);
+  const Eigen::Vector2d expected = LayerFitAt199(trained, x);
   const Eigen::Vector2d adapted = Weights(*chain);
   EXPECT_NEAR(adapted[0], expected[0], 1e-9);
   EXPECT_NEAR(adapted[1], expected[1], 1e-9);
@@ -222,13 +232,7 @@ dead_zone = 0
     x.push_back(std::sqrt(0.01 * 200) * lt.row(i));
     y.push_back(0.0);
   }
-  Eigen::MatrixXd a(static_cast<Eigen::Index>(x.size()), 2);
-  Eigen::VectorXd b(static_cast<Eigen::Index>(y.size()));
-  for (std::size_t r = 0; r < x.size(); ++r) {
-    a.row(static_cast<Eigen::Index>(r)) = x[r];
-    b[static_cast<Eigen::Index>(r)] = y[r];
-  }
-  const Eigen::Vector2d gc = a.colPivHouseholderQr().solve(b);
+  const Eigen::Vector2d gc = Solve(x, y);
   const Eigen::Vector2d adapted = Weights(*chain);
   EXPECT_NEAR(adapted[0], (1.0 + gc[0]) * w0[0], 1e-9);
   EXPECT_NEAR(adapted[1], (1.0 + gc[0]) * w0[1] + gc[1], 1e-9);
@@ -247,10 +251,7 @@ TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
   RunResult result;
   const auto events = EventsOf(*chain, dir, &result);
   std::vector<Eigen::RowVector2d> x;
-  std::vector<double> y;
-  Stack(100, 200, 1.0, Steeper, x, y);
-  Stack(0, 100, 0.5, Steeper, x, y);
-  const Eigen::Vector2d step = DampedFit(x, y, 0.01 * 150, trained) - trained;
+  const Eigen::Vector2d step = LayerFitAt199(trained, x) - trained;
   // The RMS change of the output over the training rows, in RMS errors of the trained weights
   // on the reference (samples 0-99).
   double change = 0.0, reference = 0.0;

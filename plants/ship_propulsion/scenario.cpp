@@ -31,6 +31,13 @@ std::uint64_t Below(std::mt19937_64& rng, std::uint64_t m) {
   }
 }
 
+// A field's value for one run: drawn uniformly from its range, if it has one (which is then
+// cleared).
+void Draw(std::mt19937_64& rng, std::optional<Range>& range, double& value) {
+  if (range) value = Uniform(rng, range->lo, range->hi);
+  range.reset();
+}
+
 }  // namespace
 
 const std::vector<std::pair<std::string, double>>& KnownFaults() {
@@ -538,13 +545,9 @@ std::vector<DriftSpec> Scenario::DriftsOfRun(std::uint64_t run_seed) const {
   std::mt19937_64 rng(SplitMix(draw_seed));
   std::vector<DriftSpec> drawn = drifts;
   for (DriftSpec& d : drawn) {
-    const auto draw = [&](std::optional<Range>& range, double& value) {
-      if (range) value = Uniform(rng, range->lo, range->hi);
-      range.reset();
-    };
-    draw(d.start_range, d.start);
-    draw(d.duration_range, d.duration);
-    draw(d.change_range, d.change);
+    Draw(rng, d.start_range, d.start);
+    Draw(rng, d.duration_range, d.duration);
+    Draw(rng, d.change_range, d.change);
   }
   return drawn;
 }
@@ -561,13 +564,9 @@ std::vector<FaultSpec> Scenario::FaultsOfRun(std::uint64_t run_seed) const {
   std::mt19937_64 rng(SplitMix(draw_seed));
   std::vector<FaultSpec> drawn = faults;
   for (FaultSpec& f : drawn) {
-    const auto draw = [&](std::optional<Range>& range, double& value) {
-      if (range) value = Uniform(rng, range->lo, range->hi);
-      range.reset();
-    };
-    draw(f.start_range, f.start);
-    draw(f.duration_range, f.duration);
-    draw(f.size_range, f.size);
+    Draw(rng, f.start_range, f.start);
+    Draw(rng, f.duration_range, f.duration);
+    Draw(rng, f.size_range, f.size);
     if (f.random_sign && (rng() >> 63) != 0) f.size = -f.size;
     f.random_sign = false;
   }
