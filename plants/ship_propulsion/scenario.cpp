@@ -178,6 +178,29 @@ std::optional<Field> ReadField(const std::string& word) {
   return Field{*lo, Range{*lo, *hi}};
 }
 
+// A field of a fault or drift line read by ReadField, or `usage` called with what is wrong:
+// `what` says which numbers it takes, `valid` checks the lowest (and the highest, with
+// `both_ends`).
+template <class Valid, class Usage>
+Field RangeField(const char* label, const std::string& word, const std::string& what,
+                 const Valid& valid, bool both_ends, const Usage& usage) {
+  const auto read = ReadField(word);
+  if (!read || !valid(read->value) || (both_ends && read->range && !valid(read->range->hi))) {
+    usage(std::string(label) + " " + Quote(word) + " is not " + what +
+          " or a range 'lo..hi' of them");
+  }
+  if (read->range && read->range->lo > read->range->hi) {
+    usage(std::string(label) + " " + Quote(word) +
+          " is a range with lo > hi; write it as 'lo..hi'");
+  }
+  // A run draws lo + (hi - lo) u, which is not a number when hi - lo overflows.
+  if (read->range && !std::isfinite(read->range->hi - read->range->lo)) {
+    usage(std::string(label) + " '" + word +
+          "' is a range wider than the largest number; its draws would not be finite");
+  }
+  return *read;
+}
+
 // One `fault =` line of a scenario lasting `duration` seconds.
 FaultSpec Fault(const Line& line, double duration) {
   const auto words = parse::Words(line.value);
@@ -191,21 +214,7 @@ FaultSpec Fault(const Line& line, double duration) {
   // START, DURATION or SIZE: `what` says which numbers it takes, `valid` checks the lowest.
   const auto field = [&](const char* label, const std::string& word, const std::string& what,
                          const auto& valid) {
-    const auto read = ReadField(word);
-    if (!read || !valid(read->value)) {
-      usage(std::string(label) + " " + Quote(word) + " is not " + what +
-            " or a range 'lo..hi' of them");
-    }
-    if (read->range && read->range->lo > read->range->hi) {
-      usage(std::string(label) + " " + Quote(word) +
-            " is a range with lo > hi; write it as 'lo..hi'");
-    }
-    // A run draws lo + (hi - lo) u, which is not a number when hi - lo overflows.
-    if (read->range && !std::isfinite(read->range->hi - read->range->lo)) {
-      usage(std::string(label) + " '" + word +
-            "' is a range wider than the largest number; its draws would not be finite");
-    }
-    return *read;
+    return RangeField(label, word, what, valid, false, usage);
   };
   if (words.size() < 3) usage("too few fields");
   f.name = words[0];
@@ -285,22 +294,10 @@ DriftSpec Drift(const Line& line, double duration) {
                          "drift = k_r 0 36000 0.25 is the hull resistance up 25 % over 10 h; "
                          "START, DURATION and CHANGE may be ranges lo..hi, drawn per run).");
   };
+  // Every value of a range obeys the rule: `valid` checks both ends.
   const auto field = [&](const char* label, const std::string& word, const std::string& what,
                          const auto& valid) {
-    const auto read = ReadField(word);
-    if (!read || !valid(read->value) || (read->range && !valid(read->range->hi))) {
-      usage(std::string(label) + " " + Quote(word) + " is not " + what +
-            " or a range 'lo..hi' of them");
-    }
-    if (read->range && !(read->range->lo <= read->range->hi)) {
-      usage(std::string(label) + " " + Quote(word) +
-            " is a range with lo > hi; write it as 'lo..hi'");
-    }
-    if (read->range && !std::isfinite(read->range->hi - read->range->lo)) {
-      usage(std::string(label) + " " + Quote(word) +
-            " is a range wider than the largest number; its draws would not be finite");
-    }
-    return *read;
+    return RangeField(label, word, what, valid, true, usage);
   };
   if (words.size() != 4) usage(words.size() < 4 ? "too few fields" : "too many fields");
   d.parameter = words[0];
