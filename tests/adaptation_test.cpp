@@ -374,6 +374,17 @@ TEST(Adaptation, EachRunStartsFromTheTrainedWeights) {
   auto from_file = Chain::Build(config, loader);
   from_file->Ready();
   EXPECT_EQ(Weights(*from_file), after_first);
+
+  // Training again, on data of the drifted gain, makes the new weights the ones runs start from.
+  std::ostringstream train;
+  train << "t,u,y\n";
+  for (int k = 0; k < 400; ++k) train << k << "," << U(k) << "," << Steeper(k) << "\n";
+  test::WriteText(dir / "train.csv", train.str());
+  std::ostringstream log;
+  chain->Train(log);
+  chain->Run(1);
+  EXPECT_NEAR(Weights(*chain)[0], 2.2, 1e-3);
+  EXPECT_NEAR(Weights(*chain)[1], 1.0, 1e-2);
 }
 
 TEST(Adaptation, BadSectionsAreConfigErrorsNamingThem) {

@@ -192,7 +192,6 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
 }
 
 void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
-  if (prepared_) return;
   for (Adapted& a : models_) {
     auto& model = static_cast<Model&>(*slots[a.slot].stage);
     if (!model.adaptable()) {
@@ -262,7 +261,6 @@ void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
     a.envelope.diagonal().array() += 1e-6 * a.envelope.diagonal().mean();
     a.healthy = (spread / static_cast<double>(blocks)).cwiseSqrt().cwiseMax(1e-12);
   }
-  prepared_ = true;
 }
 
 void Adaptation::Reset(std::vector<Slot>& slots) {

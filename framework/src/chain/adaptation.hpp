@@ -78,8 +78,8 @@ class Adaptation {
              double sample_period, std::vector<Params>& resolved);
 
   bool empty() const { return models_.empty(); }
-  /// Remembers each model's last layer as loaded or trained (after the chain is ready); throws
-  /// ConfigError for a model that cannot adapt.
+  /// Remembers each model's last layer as loaded or trained (each time the chain is made ready,
+  /// so after training too); throws ConfigError for a model that cannot adapt.
   /// The envelope and the healthy spread of each model come from its training rows in `data`.
   void Prepare(std::vector<Slot>& slots, const TrainingData& data);
   /// Before a run: each model back to what Prepare remembered, every sum cleared.
@@ -116,7 +116,6 @@ class Adaptation {
 
   std::vector<AdaptSettings> settings_;
   std::vector<Adapted> models_;
-  bool prepared_ = false;
 };
 
 }  // namespace fdi::chain
