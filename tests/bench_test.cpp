@@ -385,6 +385,23 @@ TEST(Bench, CampaignFileErrorsNameFileLineAndKey) {
               HasSubstr("two chains are named a@3"));
 }
 
+TEST(Bench, AChainsSetTakesARelativePathFromTheCampaignFilesFolder) {
+  // The chain config lives in chains/, its scenarios beside it; the campaign sets the plant's
+  // scenario to one beside the campaign file.
+  test::TempDir dir;
+  fs::create_directories(dir / "chains");
+  WriteShipScenarios(dir / "chains");
+  WriteShipScenarios(dir.path());
+  test::WriteText(dir / "chains" / "fixed.ini", ShipChain(dir.path(), kFixedJudge));
+  test::WriteText(dir / "c.ini",
+                  "[campaign]\ntrain = no\n[scenarios]\nseeds = 1\n[chain.a]\n"
+                  "config = chains/fixed.ini\nset = plant.scenario=test.ini\n");
+  const Campaign campaign = Campaign::FromFile(dir / "c.ini", {});
+  ASSERT_EQ(campaign.chains.size(), 1u);
+  const auto chain = Chain::Build(campaign.chains[0].config, Loader());
+  EXPECT_EQ(chain->resolved()[0].GetPath("scenario"), (dir / "test.ini").lexically_normal());
+}
+
 TEST(Bench, SeedListsRefuseASeedTwiceAndMoreThanTheLimit) {
   struct Case {
     std::string seeds;
