@@ -405,6 +405,17 @@ TEST(Adaptation, BadSectionsAreConfigErrorsNamingThem) {
       HasSubstr("[adapt.y] interval = 5 s is 5 samples of 1 s; an update needs at least 10"));
   EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\nintervall = 50\n"), HasSubstr("intervall"));
   EXPECT_THAT(error("\n[adapt.y]\n"), HasSubstr("models"));
+
+  // The envelope and the healthy spread come from the training data: without them, no adaptation.
+  Build(dir, "");  // trains y.json
+  std::string untrained = kChain;
+  untrained = untrained.substr(0, untrained.find("[data.train]")) +
+              untrained.substr(untrained.find("[model.y]"));
+  auto chain = Chain::Build(
+      Config::FromText(untrained + "\n[adapt.y]\nmodels = model.y\n", "chain.ini", dir.path()),
+      loader);
+  EXPECT_THAT(test::ConfigErrorOf([&] { chain->Ready(); }),
+              HasSubstr("the chain needs its [train] section and data"));
 }
 
 }  // namespace
