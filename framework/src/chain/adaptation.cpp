@@ -287,7 +287,7 @@ void Adaptation::Observe(std::int64_t k, double t, const Wiring& wiring, std::ve
     const AdaptSettings& s = *a.settings;
     if (s.guards && alarm) {
       // The interval may hold the fault's first samples: drop it, and wait.
-      a.interval.Reset(a.trained.cols(), a.trained.rows());
+      if (a.interval.n > 0) a.interval.Reset(a.trained.cols(), a.trained.rows());
       a.hold_until = k + 1 + s.hold_off;
       continue;
     }
