@@ -78,6 +78,7 @@ int Main(int argc, char** argv) {
   fdi::Instance<fdi::Plant> plant = fdi::bench::MakePlant(loader, config);
   fdi::Config adaptive_config = config;
   adaptive_config.Override("adapt.bank.models=model.fuel model.hull model.pitch");
+  adaptive_config.Override("adapt.bank.curvature=model.hull");
   std::unique_ptr<fdi::Chain> adaptive = fdi::Chain::Build(adaptive_config, loader);
   adaptive->Ready();
   const fdi::RunResult adapted = adaptive->Run(seed);

@@ -43,7 +43,7 @@ target_compile_definitions(fdi_misbehaving_threshold_builtin PRIVATE
 add_executable(fdi_chain_test chain_test.cpp sensitivity_test.cpp adaptation_test.cpp)
 target_link_libraries(fdi_chain_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags
   fdi_csv_replay_builtin fdi_linear_builtin fdi_difference_builtin fdi_fixed_threshold_builtin
-  fdi_two_sided_cusum_builtin fdi_misbehaving_threshold_builtin)
+  fdi_two_sided_cusum_builtin fdi_misbehaving_threshold_builtin fdi_mlp_builtin)
 target_include_directories(fdi_chain_test PRIVATE support)
 gtest_discover_tests(fdi_chain_test DISCOVERY_TIMEOUT 60)
 

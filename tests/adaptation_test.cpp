@@ -243,6 +243,117 @@ dead_zone = 0
   EXPECT_GT(gc[0], 0.05);  // the gain toward 2.2 / 2
 }
 
+// The truth has curved: y = 2 u + 1 + 0.03 (2 u + 1)^2, a change that grows with the square of
+// the output, as a fouled hull's drag does with speed.
+double Curved(int k) {
+  const double y = 2.0 * U(k) + 1.0;
+  return y + 0.03 * y * y;
+}
+
+TEST(Adaptation, ACurvedGainUpdateMovesTheOutputAlongItsSquareToo) {
+  test::TempDir dir;
+  WriteRecordings(dir, 200, Curved, [](int) { return false; });
+  const std::string mlp = R"(
+[model.c]
+plugin = mlp
+inputs = u
+target = y
+output = y_curve
+hidden = 4
+restarts = 1
+file = c.json
+)";
+  // The chain, its model and the last layer [w b] before and after a run.
+  struct Adapted {
+    std::unique_ptr<Chain> chain;
+    Model* model = nullptr;
+    Eigen::VectorXd trained, adapted;
+  };
+  const auto run = [&](const std::string& curvature) {
+    Adapted out;
+    out.chain = Build(dir, mlp +
+                               "\n[adapt.c]\nmodels = model.c\nmodes = 0\ninterval = 100\n"
+                               "quarantine = 0\n" +
+                               kOneExactStep + curvature);
+    out.chain->Ready();
+    for (Stage* stage : out.chain->stages())
+      if (stage->section() == "model.c") out.model = static_cast<Model*>(stage);
+    const auto layer = [&] {
+      const auto& last = out.model->network_view()->layers.back();
+      Eigen::VectorXd w(last.weights.cols() + 1);
+      w << last.weights.row(0).transpose(), last.bias[0];
+      return w;
+    };
+    out.trained = layer();
+    out.chain->Run(1);
+    out.adapted = layer();
+    return out;
+  };
+  const Adapted straight_run = run("");
+  const Adapted curved_run = run("curvature = model.c\n");
+  const Eigen::VectorXd& w0 = curved_run.trained;
+  const Eigen::VectorXd& straight = straight_run.adapted;
+  const Eigen::VectorXd& curved = curved_run.adapted;
+  Model* model = curved_run.model;
+  ASSERT_EQ(w0, straight_run.trained);
+  const Eigen::Index p = w0.size();
+  const double scale = model->network_view()->output_scale[0];
+  const double offset = model->network_view()->output_offset[0];
+  // phi = [last hidden layer; 1] at u, from the model (its last layer's inputs on the inputs of
+  // its last prediction); the targets in the layer's units.
+  const auto phi = [&](int k) {
+    const double u = U(k);
+    Eigen::VectorXd f(p);
+    double y = 0.0;
+    model->Predict(std::span<const double>(&u, 1), std::span<double>(&y, 1));
+    model->OutputLayerInputs(std::span<const double>(&u, 1), std::span<double>(f.data(), p - 1));
+    f[p - 1] = 1.0;
+    return f;
+  };
+  // The envelope E over the 400 training rows, and q: the ridge fit of the trained output's
+  // square by phi over them (by QR of the stacked rows), the direction of the square.
+  Eigen::MatrixXd rows(400 + p, p);
+  Eigen::VectorXd squares = Eigen::VectorXd::Zero(400 + p);
+  Eigen::MatrixXd envelope = Eigen::MatrixXd::Zero(p, p);
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::VectorXd f = phi(k);
+    rows.row(k) = f.transpose();
+    squares[k] = std::pow(w0.dot(f), 2);
+    envelope += f * f.transpose() / 400.0;
+  }
+  const double ridge = 1e-6 * envelope.diagonal().mean();
+  envelope.diagonal().array() += ridge;
+  rows.bottomRows(p) = std::sqrt(400.0 * ridge) * Eigen::MatrixXd::Identity(p, p);
+  const Eigen::VectorXd q = rows.colPivHouseholderQr().solve(squares);
+  // The step within span{w0, bias, q}: samples 100-199 at weight 1 and 0-99 at 0.5, damped by
+  // 0.01 n |E^(1/2) d|^2 with n = 150, solved by QR of the stacked system in those coordinates.
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(p, 3);
+  basis.col(0) = w0;
+  basis(p - 1, 1) = 1.0;
+  basis.col(2) = q;
+  const Eigen::MatrixXd lt = envelope.llt().matrixL().transpose();
+  Eigen::MatrixXd a(200 + p, 3);
+  Eigen::VectorXd b(200 + p);
+  for (int k = 0; k < 200; ++k) {
+    const double weight = std::sqrt(k < 100 ? 0.5 : 1.0);
+    const Eigen::VectorXd f = phi(k);
+    a.row(k) = weight * f.transpose() * basis;
+    b[k] = weight * ((Curved(k) + Wiggle(k) - offset) / scale - f.dot(w0));
+  }
+  a.bottomRows(p) = std::sqrt(0.01 * 150) * lt * basis;
+  b.tail(p).setZero();
+  const Eigen::VectorXd expected = w0 + basis * a.colPivHouseholderQr().solve(b);
+  for (Eigen::Index i = 0; i < p; ++i) EXPECT_NEAR(curved[i], expected[i], 1e-7 * expected.norm());
+  // Against the truth over the test samples: the square takes most of what a gain leaves.
+  const auto error = [&](const Eigen::VectorXd& w) {
+    double sum = 0.0;
+    for (int k = 0; k < 200; ++k) sum += std::pow(scale * w.dot(phi(k)) + offset - Curved(k), 2);
+    return sum / 200.0;
+  };
+  EXPECT_LT(error(curved), 0.25 * error(straight));
+  EXPECT_LT(error(straight), 0.5 * error(w0));
+}
+
 TEST(Adaptation, AnUpdateBeyondTheBoundIsScaledDownToIt) {
   test::TempDir dir;
   WriteRecordings(dir, 200, Steeper, [](int) { return false; });
@@ -514,6 +625,8 @@ TEST(Adaptation, BadSectionsAreConfigErrorsNamingThem) {
       error("\n[adapt.y]\nmodels = model.y\ninterval = 5\n"),
       HasSubstr("[adapt.y] interval = 5 s is 5 samples of 1 s; an update needs at least 10"));
   EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\nintervall = 50\n"), HasSubstr("intervall"));
+  EXPECT_THAT(error("\n[adapt.y]\nmodels = model.y\ncurvature = model.z\n"),
+              HasSubstr("[adapt.y] curvature names 'model.z', which is not one of its models"));
   EXPECT_THAT(error("\n[adapt.y]\n"), HasSubstr("models"));
 
   // The envelope and the healthy spread come from the training data: without them, no adaptation.

@@ -63,6 +63,11 @@ const ParamSchema& AdaptSchema() {
           "hidden layer over the training data (a change that differs between operating points)")
         .Min(0)
         .Max(100);
+    s.Add("curvature", ParamType::kList, "", "",
+          "update = gain: models (of `models`) whose outputs may also move in proportion to their "
+          "square (the least-squares fit of the trained output's square by the last hidden layer "
+          "over the training data): for a relation whose change grows with the square of its "
+          "output, as a hull's resistance does with speed");
     s.Add("trend", 10800.0, "s",
           "Time over which the rate of the updates is smoothed; each update then leads the fit by "
           "that rate times the fit's lag (the age of the centre of its data, plus half an "
@@ -173,11 +178,18 @@ Adaptation::Adaptation(const Config& config, const std::vector<Slot>& slots, con
     s.guards = p.GetBool("guards");
     s.gain_only = p.GetString("update") == "gain";
     s.modes = static_cast<Eigen::Index>(p.GetInt("modes"));
+    s.curvature = p.GetList("curvature");
     const double trend = p.GetDouble("trend");
     s.trend = trend > 0 ? std::min(1.0, p.GetDouble("interval") / trend) : 0.0;
     if (s.models.empty()) {
       throw ConfigError(config.Origin(section) + ": [" + section +
                         "] models is empty: name the [model.NAME] sections to adapt.");
+    }
+    for (const std::string& name : s.curvature) {
+      if (std::find(s.models.begin(), s.models.end(), name) == s.models.end()) {
+        throw ConfigError(config.Origin(section) + ": [" + section + "] curvature names '" + name +
+                          "', which is not one of its models.");
+      }
     }
     if (s.interval < 10) {
       throw ConfigError(config.Origin(section) + ": [" + section +
@@ -261,6 +273,7 @@ void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
     const TrainingSet set = data.Assemble(model);
     a.envelope = Eigen::MatrixXd::Zero(features, features);
     std::vector<double> y(static_cast<std::size_t>(m));
+    Eigen::MatrixXd square = Eigen::MatrixXd::Zero(features, m);  // sum of phi times y_j^2
     Eigen::VectorXd block = Eigen::VectorXd::Zero(m), spread = Eigen::VectorXd::Zero(m);
     std::int64_t rows = 0, in_block = 0, blocks = 0;
     for (const auto& [x, targets] : {std::pair{&set.inputs, &set.targets},
@@ -273,6 +286,10 @@ void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
             span, std::span<double>(a.phi.data(), static_cast<std::size_t>(features - 1)));
         a.phi[features - 1] = 1.0;
         a.envelope.selfadjointView<Eigen::Lower>().rankUpdate(a.phi);
+        for (Eigen::Index j = 0; j < m; ++j) {
+          const double out = a.trained.row(j).dot(a.phi);
+          square.col(j) += out * out * a.phi;
+        }
         ++rows;
         for (Eigen::Index j = 0; j < m; ++j) {
           block[j] += a.trained.row(j).dot(a.phi) - ((*targets)(r, j) - a.offset[j]) / a.scale[j];
@@ -302,6 +319,10 @@ void Adaptation::Prepare(std::vector<Slot>& slots, const TrainingData& data) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(covariance);
     const Eigen::Index k = std::min<Eigen::Index>(a.settings->modes, features - 1);
     a.modes = eigen.eigenvectors().rightCols(k);
+    const auto& curved = a.settings->curvature;
+    if (std::find(curved.begin(), curved.end(), a.model) != curved.end()) {
+      a.curvature = a.envelope.ldlt().solve(square / static_cast<double>(rows));
+    }
   }
 }
 
@@ -429,10 +450,11 @@ void Adaptation::Finish(Adapted& a, std::int64_t k, double t, std::vector<Slot>&
       Eigen::MatrixXd v;
       if (s.gain_only) {
         // An orthonormal basis of span{w, bias, modes} (a mode may lie in the span of the others).
-        const Eigen::Index modes = a.modes.cols();
-        Eigen::MatrixXd span = Eigen::MatrixXd::Zero(features, 2 + modes);
-        span.col(0) = w;
+        const Eigen::Index modes = a.modes.cols(), extra = a.curvature.size() > 0 ? 1 : 0;
+        Eigen::MatrixXd span = Eigen::MatrixXd::Zero(features, 2 + extra + modes);
+        span.col(0) = w.normalized();
         span(features - 1, 1) = 1.0;
+        if (extra > 0) span.col(2) = a.curvature.col(j).normalized();
         span.rightCols(modes) = a.modes;
         const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(span);
         v = qr.householderQ() * Eigen::MatrixXd::Identity(features, qr.rank());

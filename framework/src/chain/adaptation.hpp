@@ -69,9 +69,10 @@ struct AdaptSettings {
   std::size_t reference = 0;  // intervals retained
   double rehearse = 1.0;
   bool guards = true;
-  bool gain_only = true;   // update = gain: each step within span{w_j, bias}
-  Eigen::Index modes = 0;  // update = gain: leading modes of phi that may move too
-  double trend = 0.0;      // smoothing of the level's rate, per interval (0: no trend)
+  bool gain_only = true;               // update = gain: each step within span{w_j, bias}
+  Eigen::Index modes = 0;              // update = gain: leading modes of phi that may move too
+  std::vector<std::string> curvature;  // update = gain: models whose outputs' squares may move
+  double trend = 0.0;                  // smoothing of the level's rate, per interval (0: no trend)
 };
 
 /// Every [adapt.NAME] section of a chain, bound to its slots and bus.
@@ -104,19 +105,20 @@ class Adaptation {
     const AdaptSettings* settings = nullptr;
     std::string model;  // its section
     std::size_t slot = 0;
-    std::vector<int> targets;             // bus channels
-    std::vector<std::size_t> consumers;   // slots that read the model's network
-    Eigen::VectorXd offset, scale;        // of the view's outputs
-    Eigen::MatrixXd trained;              // the last layer as prepared (m x P, bias last)
-    Eigen::MatrixXd weights;              // the last layer now: the level, led by the trend
-    Eigen::MatrixXd level;                // the last layer the data of the last intervals fit
-    Eigen::MatrixXd rate;                 // the level's smoothed change per interval
-    Eigen::MatrixXd envelope;             // mean phi phi' over the training rows (P x P)
-    Eigen::MatrixXd modes;                // leading modes of phi over the training rows (P x k)
-    Eigen::VectorXd healthy;              // RMS of the trained model's interval mean errors
-    Eigen::VectorXd phi, t;               // workspace
-    Eigen::MatrixXd ring;                 // samples waiting out the quarantine: [phi' t'] rows
-    Eigen::RowVectorXd sample;            // workspace: the sample leaving the ring
+    std::vector<int> targets;            // bus channels
+    std::vector<std::size_t> consumers;  // slots that read the model's network
+    Eigen::VectorXd offset, scale;       // of the view's outputs
+    Eigen::MatrixXd trained;             // the last layer as prepared (m x P, bias last)
+    Eigen::MatrixXd weights;             // the last layer now: the level, led by the trend
+    Eigen::MatrixXd level;               // the last layer the data of the last intervals fit
+    Eigen::MatrixXd rate;                // the level's smoothed change per interval
+    Eigen::MatrixXd envelope;            // mean phi phi' over the training rows (P x P)
+    Eigen::MatrixXd modes;               // leading modes of phi over the training rows (P x k)
+    Eigen::MatrixXd curvature;  // per output, the weights of its square's fit (P x m; 0 x 0: none)
+    Eigen::VectorXd healthy;    // RMS of the trained model's interval mean errors
+    Eigen::VectorXd phi, t;     // workspace
+    Eigen::MatrixXd ring;       // samples waiting out the quarantine: [phi' t'] rows
+    Eigen::RowVectorXd sample;  // workspace: the sample leaving the ring
     Eigen::Index first = 0, waiting = 0;  // the ring's oldest row and its count
     LeastSquaresSums interval;
     std::deque<LeastSquaresSums> reference;
