@@ -8,6 +8,8 @@
 #include <string>
 #include <system_error>
 #include <unordered_map>
+#include <algorithm>
+#include <limits>
 #include <utility>
 
 #include "fdi/error.hpp"
@@ -37,14 +39,6 @@ std::string ErrnoMessage(int error) {
 
 bool IsBlankChar(char c) {
   return c == ' ' || c == '\t';
-}
-
-std::string_view Trim(std::string_view text) {
-  std::size_t first = 0;
-  while (first < text.size() && IsBlankChar(text[first])) ++first;
-  std::size_t last = text.size();
-  while (last > first && IsBlankChar(text[last - 1])) --last;
-  return text.substr(first, last - first);
 }
 
 bool IsBlank(std::string_view line) {
@@ -81,12 +75,106 @@ ParseResult ParseDouble(std::string_view text, double& value) {
   return std::isfinite(value) ? ParseResult::kOk : ParseResult::kNotFinite;
 }
 
+
+std::string DelimiterName(char delimiter) {
+  return delimiter == '\t' ? std::string("tabs") : "'" + std::string(1, delimiter) + "'";
+}
+
+// Days from 1970-01-01 to the proleptic Gregorian date y-m-d (H. Hinnant's days_from_civil).
+std::int64_t DaysFromCivil(std::int64_t y, unsigned m, unsigned d) {
+  y -= m <= 2 ? 1 : 0;
+  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
+  const auto yoe = static_cast<unsigned>(y - era * 400);
+  const unsigned doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
+}
+
+unsigned DaysInMonth(std::int64_t y, unsigned m) {
+  static constexpr unsigned kDays[] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  return m == 2 && leap ? 29 : kDays[m - 1];
+}
+
+// Reads exactly `digits` decimal digits at `at`, advancing it.
+bool Digits(std::string_view text, std::size_t& at, int digits, unsigned& value) {
+  if (at + static_cast<std::size_t>(digits) > text.size()) return false;
+  value = 0;
+  for (int i = 0; i < digits; ++i) {
+    const char c = text[at++];
+    if (c < '0' || c > '9') return false;
+    value = value * 10 + static_cast<unsigned>(c - '0');
+  }
+  return true;
+}
 }  // namespace
 
 // --- CsvReader --------------------------------------------------------------------------------
 
+bool ParseIso8601(std::string_view text, double& seconds) {
+  std::size_t at = 0;
+  unsigned year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0;
+  if (!Digits(text, at, 4, year) || at >= text.size() || text[at++] != '-' ||
+      !Digits(text, at, 2, month) || at >= text.size() || text[at++] != '-' ||
+      !Digits(text, at, 2, day)) {
+    return false;
+  }
+  if (month < 1 || month > 12 || day < 1 || day > DaysInMonth(year, month)) return false;
+  double fraction = 0.0;
+  std::int64_t offset = 0;  // s east of UTC
+  if (at < text.size() && (text[at] == 'T' || text[at] == 't' || text[at] == ' ')) {
+    ++at;
+    if (!Digits(text, at, 2, hour) || at >= text.size() || text[at++] != ':' ||
+        !Digits(text, at, 2, minute)) {
+      return false;
+    }
+    if (at < text.size() && text[at] == ':') {
+      ++at;
+      if (!Digits(text, at, 2, second)) return false;
+      if (at < text.size() && (text[at] == '.' || text[at] == ',')) {
+        ++at;
+        double scale = 0.1;
+        const std::size_t first = at;
+        for (; at < text.size() && text[at] >= '0' && text[at] <= '9'; ++at, scale /= 10.0) {
+          fraction += scale * (text[at] - '0');
+        }
+        if (at == first) return false;
+      }
+    }
+    if (hour > 23 || minute > 59 || second > 59) return false;
+    if (at < text.size() && (text[at] == 'Z' || text[at] == 'z')) {
+      ++at;
+    } else if (at < text.size() && (text[at] == '+' || text[at] == '-')) {
+      const int sign = text[at++] == '-' ? -1 : 1;
+      unsigned oh = 0, om = 0;
+      if (!Digits(text, at, 2, oh)) return false;
+      if (at < text.size() && text[at] == ':') ++at;
+      if (at < text.size() && !Digits(text, at, 2, om)) return false;
+      if (oh > 23 || om > 59) return false;
+      offset = sign * (static_cast<std::int64_t>(oh) * 3600 + om * 60);
+    }
+  }
+  if (at != text.size()) return false;
+  const std::int64_t whole = DaysFromCivil(year, month, day) * 86400 + hour * 3600 +
+                             minute * 60 + second - offset;
+  seconds = static_cast<double>(whole) + fraction;
+  return true;
+}
+
 CsvReader::CsvReader(std::filesystem::path file, std::size_t max_line_bytes, std::string limit_key)
-    : file_(std::move(file)), max_line_bytes_(max_line_bytes), limit_key_(std::move(limit_key)) {
+    : CsvReader(std::move(file), [&] {
+        CsvOptions options;
+        options.max_line_bytes = max_line_bytes;
+        options.limit_key = std::move(limit_key);
+        return options;
+      }()) {}
+
+CsvReader::CsvReader(std::filesystem::path file, CsvOptions options)
+    : file_(std::move(file)), options_(std::move(options)) {
+  const char delimiter = options_.delimiter;
+  FDI_DEMAND(delimiter != '"' && delimiter != '\n' && delimiter != '\r' && delimiter != ' ' &&
+                 delimiter != '\0',
+             "a CSV delimiter is not a quote, a space or a line break");
   stream_ = std::fopen(file_.c_str(), "rb");
   if (stream_ == nullptr) {
     const int error = errno;
@@ -112,42 +200,103 @@ CsvReader::CsvReader(std::filesystem::path file, std::size_t max_line_bytes, std
     if (const std::string problem = LineProblem(line); !problem.empty()) {
       throw DataError(at + "the header " + problem);
     }
-
+    Split(line);
+    if (fields_.size() > kMaxColumns) {
+      throw DataError(at + "the header has more than " + std::to_string(kMaxColumns) +
+                      " columns, the most a CSV file may have");
+    }
     const std::string where = at + "header column ";
-    std::unordered_map<std::string_view, std::size_t> seen;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      const std::size_t stop = comma == std::string_view::npos ? line.size() : comma;
-      const std::string_view name = Trim(line.substr(start, stop - start));
+    std::unordered_map<std::string, std::size_t> seen;
+    for (const Field& field : fields_) {
       const std::size_t column = header_.size() + 1;
+      std::string name(field.text);
+      if (field.quoted) {
+        // "" inside quotes is one quote.
+        for (std::size_t q = name.find("\"\""); q != std::string::npos; q = name.find("\"\"", q + 1))
+          name.erase(q, 1);
+      }
       if (name.empty()) throw DataError(where + std::to_string(column) + " has an empty name");
-      if (name.find('\t') != std::string_view::npos) {
+      if (!field.quoted && name.find('\t') != std::string::npos) {
         throw DataError(where + std::to_string(column) + " " + Quoted(name) +
-                        " holds a tab; columns are separated by commas");
+                        " holds a tab; columns are separated by " + DelimiterName(delimiter));
       }
-      if (name.find('"') != std::string_view::npos) {
+      if (!field.quoted && name.find('"') != std::string::npos) {
         throw DataError(where + std::to_string(column) + " " + Quoted(name) +
-                        " holds a '\"'; names are written without quotes");
+                        " holds a '\"' but does not start with one; quote the whole name");
       }
-      if (column > kMaxColumns) {
-        throw DataError(at + "the header has more than " + std::to_string(kMaxColumns) +
-                        " columns, the most a CSV file may have");
-      }
-      header_.emplace_back(name);
       const auto [it, inserted] = seen.emplace(name, column);
       if (!inserted) {
         throw DataError(where + std::to_string(column) + " " + Quoted(name) +
                         " repeats the name of column " + std::to_string(it->second));
       }
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
+      header_.push_back(std::move(name));
     }
+    if (!options_.time_column.empty()) time_column_ = Column(options_.time_column);
   } catch (...) {
     std::fclose(stream_);
     stream_ = nullptr;
     throw;
   }
+}
+
+void CsvReader::Split(std::string_view line) {
+  fields_.clear();
+  const char delimiter = options_.delimiter;
+  const auto blank = [&](char c) { return c == ' ' || (c == '\t' && delimiter != '\t'); };
+  const std::size_t end = line.size();
+  const bool quotes = line.find('"') != std::string_view::npos;
+  const auto problem = [&](const std::string& what) {
+    return DataError(file_.string() + ":" + std::to_string(line_) + ": field " +
+                     std::to_string(fields_.size() + 1) + " " + what);
+  };
+  std::size_t at = 0;
+  while (true) {
+    while (at < end && blank(line[at])) ++at;
+    Field field;
+    std::size_t stop = end;
+    if (quotes && at < end && line[at] == '"') {
+      const std::size_t first = ++at;
+      for (;; ++at) {
+        if (at == end) {
+          throw problem("opens a quote that does not close on its line (a field may not hold a "
+                        "line break)");
+        }
+        if (line[at] != '"') continue;
+        if (at + 1 < end && line[at + 1] == '"') {
+          ++at;  // "" is a quote inside the field
+          continue;
+        }
+        break;
+      }
+      field.text = line.substr(first, at - first);
+      field.quoted = true;
+      ++at;
+      while (at < end && blank(line[at])) ++at;
+      if (at < end && line[at] != delimiter) {
+        throw problem("has " + Quoted(line.substr(at)) + " after its closing quote");
+      }
+      stop = at;
+    } else {
+      stop = std::min(line.find(delimiter, at), end);
+      std::size_t last = stop;
+      while (last > at && blank(line[last - 1])) --last;
+      field.text = line.substr(at, last - at);
+    }
+    fields_.push_back(field);
+    if (stop >= end) break;
+    at = stop + 1;
+  }
+}
+
+void CsvReader::Missing(std::size_t column, std::string_view text) const {
+  std::string message = file_.string() + ":" + std::to_string(line_) + ": column " +
+                        std::to_string(column + 1) + " (" + Quoted(header_[column]) + ") " +
+                        (text.empty() ? std::string("is empty") : "holds " + Quoted(text)) +
+                        ", a missing value";
+  if (!options_.missing_key.empty()) {
+    message += "; set " + options_.missing_key + " to replay rows with missing values";
+  }
+  throw DataError(message);
 }
 
 CsvReader::~CsvReader() {
@@ -178,9 +327,9 @@ int CsvReader::RequireColumn(std::string_view name, std::string_view needed_by) 
 
 void CsvReader::LineTooLong() const {
   std::string message = file_.string() + ":" + std::to_string(line_ + 1) +
-                        ": the line is longer than " + ByteSize(max_line_bytes_);
-  message += limit_key_.empty() ? ", the longest line fdi reads of a CSV file"
-                                : "; raise " + limit_key_ + " to read longer lines";
+                        ": the line is longer than " + ByteSize(options_.max_line_bytes);
+  message += options_.limit_key.empty() ? ", the longest line fdi reads of a CSV file"
+                                : "; raise " + options_.limit_key + " to read longer lines";
   throw DataError(message);
 }
 
@@ -197,7 +346,7 @@ bool CsvReader::ReadLine(std::string_view& line) {
         const std::size_t length =
             static_cast<std::size_t>(static_cast<const char*>(newline) - start);
         // One byte more for the carriage return of a CR LF line end.
-        if (carry_.size() + length > max_line_bytes_ + 1) LineTooLong();
+        if (carry_.size() + length > options_.max_line_bytes + 1) LineTooLong();
         begin_ += length + 1;
         if (carry_.empty()) {
           line = std::string_view(start, length);
@@ -207,7 +356,7 @@ bool CsvReader::ReadLine(std::string_view& line) {
         }
         break;
       }
-      if (carry_.size() + available > max_line_bytes_ + 1) LineTooLong();
+      if (carry_.size() + available > options_.max_line_bytes + 1) LineTooLong();
       carry_.append(start, available);
       begin_ = end_;
     }
@@ -228,7 +377,7 @@ bool CsvReader::ReadLine(std::string_view& line) {
     }
   }
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  if (line.size() > max_line_bytes_) LineTooLong();
+  if (line.size() > options_.max_line_bytes) LineTooLong();
   ++line_;
   return true;
 }
@@ -246,43 +395,44 @@ bool CsvReader::Next(std::span<double> values) {
     if (IsBlankChar(line.front()) && IsBlank(line)) continue;
     break;
   }
-
+  Split(line);
   const std::size_t columns = header_.size();
-  auto ragged = [&] {
-    std::size_t fields = 1;
-    for (const char c : line) fields += c == ',' ? 1 : 0;
-    return DataError(file_.string() + ":" + std::to_string(line_) + ": row has " +
-                     std::to_string(fields) + " fields, the header has " + std::to_string(columns));
-  };
-  const char* cursor = line.data();
-  const char* const line_end = cursor + line.size();
-  std::size_t k = 0;
-  while (true) {
-    const void* comma = std::memchr(cursor, ',', static_cast<std::size_t>(line_end - cursor));
-    const char* field_end = comma != nullptr ? static_cast<const char*>(comma) : line_end;
-    if (k == columns) throw ragged();
-    const char* first = cursor;
-    while (first < field_end && IsBlankChar(*first)) ++first;
-    const char* last = field_end;
-    while (last > first && IsBlankChar(last[-1])) --last;
-    const std::string_view text(first, static_cast<std::size_t>(last - first));
+  if (fields_.size() != columns) {
+    throw DataError(file_.string() + ":" + std::to_string(line_) + ": row has " +
+                    std::to_string(fields_.size()) + " fields, the header has " +
+                    std::to_string(columns));
+  }
+  for (std::size_t k = 0; k < columns; ++k) {
+    std::string_view text = fields_[k].text;
+    if (fields_[k].quoted) {
+      // Blanks inside the quotes around a number, as around one without them.
+      while (!text.empty() && IsBlankChar(text.front())) text.remove_prefix(1);
+      while (!text.empty() && IsBlankChar(text.back())) text.remove_suffix(1);
+    }
     auto where = [&] {
       return file_.string() + ":" + std::to_string(line_) + ": column " + std::to_string(k + 1) +
              " (" + Quoted(header_[k]) + ")";
     };
-    if (text.empty()) throw DataError(where() + " is empty");
+    const bool missing =
+        text.empty() || std::find(options_.missing_values.begin(), options_.missing_values.end(),
+                                  text) != options_.missing_values.end();
+    if (missing) {
+      if (!options_.missing_allowed) Missing(k, text);
+      values[k] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
     switch (ParseDouble(text, values[k])) {
       case ParseResult::kOk: break;
       case ParseResult::kNotANumber:
-        throw DataError(where() + ": " + Quoted(text) + " is not a number");
+        if (static_cast<int>(k) == time_column_ && ParseIso8601(text, values[k])) break;
+        throw DataError(where() + ": " + Quoted(text) +
+                        (static_cast<int>(k) == time_column_
+                             ? " is neither a number of seconds nor an ISO 8601 date-time"
+                             : " is not a number"));
       case ParseResult::kNotFinite:
         throw DataError(where() + ": value " + Quoted(text) + " is not finite");
     }
-    ++k;
-    if (comma == nullptr) break;
-    cursor = field_end + 1;
   }
-  if (k != columns) throw ragged();
   return true;
 }
 

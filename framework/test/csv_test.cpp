@@ -320,7 +320,7 @@ TEST(CsvReader, RejectsOverflowAsNotFinite) {
 TEST(CsvReader, RejectsEmptyField) {
   TempDir dir;
   EXPECT_EQ(RowError(dir, "1,2,3\n1,  ,3\n"),
-            (dir / "in.csv").string() + ":3: column 2 ('b') is empty");
+            (dir / "in.csv").string() + ":3: column 2 ('b') is empty, a missing value");
 }
 
 TEST(CsvReader, RejectsTooFewFields) {
@@ -360,10 +360,9 @@ TEST(CsvReader, RejectsAHeaderThatIsNotCommaSeparatedUtf8Text) {
        "end in LF or CR LF)"},
       {"t,\x1b[1my\n1,2\n", "the header holds the control character \\x1b at column 3"},
       {"t,caf\xe9\n1,2\n", "the header is not valid UTF-8 at column 6 (byte \\xe9)"},
-      {"t\ty\n1\t2\n", "header column 1 't\\ty' holds a tab; columns are separated by commas"},
-      {"\"t\",\"y\"\n1,2\n",
-       "header column 1 '\"t\"' holds a '\"'; names are written without "
-       "quotes"},
+      {"t\ty\n1\t2\n", "header column 1 't\\ty' holds a tab; columns are separated by ','"},
+      {"t,y\"x\n1,2\n",
+       "header column 2 'y\"x' holds a '\"' but does not start with one; quote the whole name"},
   };
   TempDir dir;
   const auto path = dir / "in.csv";
@@ -474,6 +473,180 @@ TEST(CsvReader, NextWithWrongSizeIsAnInternalError) {
   CsvReader reader(path);
   std::vector<double> values(3);
   EXPECT_DEATH(reader.Next(values), "internal error");
+}
+
+// --- Recordings: quotes, delimiters, missing values, ISO 8601 times ---------------------------
+
+// Every row of `path` read with `options`.
+std::vector<std::vector<double>> ReadAll(const std::filesystem::path& path,
+                                         const CsvOptions& options,
+                                         std::vector<std::string>* header = nullptr) {
+  CsvReader reader(path, options);
+  if (header != nullptr) *header = reader.header();
+  std::vector<std::vector<double>> rows;
+  std::vector<double> values(reader.header().size());
+  while (reader.Next(values)) rows.push_back(values);
+  return rows;
+}
+
+std::string ErrorOf(const std::filesystem::path& path, const CsvOptions& options) {
+  try {
+    ReadAll(path, options);
+  } catch (const DataError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(CsvReader, QuotedFieldsHoldDelimitersAndDoubledQuotes) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  WriteFile(path, "\"t\", \"speed, m/s\" ,\"say \"\"hi\"\"\"\n\"0.5\",\" 2 \",3\n");
+  std::vector<std::string> header;
+  const auto rows = ReadAll(path, CsvOptions{}, &header);
+  EXPECT_EQ(header, (std::vector<std::string>{"t", "speed, m/s", "say \"hi\""}));
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0], (std::vector<double>{0.5, 2.0, 3.0}));
+}
+
+TEST(CsvReader, AQuoteThatDoesNotCloseOrTextAfterItIsAnErrorNamingTheField) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  WriteFile(path, "a,b\n1,\"2\n3,4\"\n");
+  EXPECT_EQ(ErrorOf(path, {}), path.string() +
+                                   ":2: field 2 opens a quote that does not close on its line (a "
+                                   "field may not hold a line break)");
+  WriteFile(path, "a,b\n1,\"2\"x\n");
+  EXPECT_EQ(ErrorOf(path, {}), path.string() + ":2: field 2 has 'x' after its closing quote");
+  WriteFile(path, "a,b\n1,\"2,5\"\n");
+  EXPECT_EQ(ErrorOf(path, {}), path.string() + ":2: column 2 ('b'): '2,5' is not a number");
+}
+
+TEST(CsvReader, TheDelimiterIsAnOption) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  for (const char delimiter : {';', '\t', '|'}) {
+    SCOPED_TRACE(std::string(1, delimiter));
+    const std::string d(1, delimiter);
+    WriteFile(path, "t" + d + " y" + d + "\"a" + d + "b\"\n0" + d + "1.5" + d + " -2 \n1" + d +
+                        "2.5" + d + "3\n");
+    CsvOptions options;
+    options.delimiter = delimiter;
+    std::vector<std::string> header;
+    const auto rows = ReadAll(path, options, &header);
+    EXPECT_EQ(header, (std::vector<std::string>{"t", "y", "a" + d + "b"}));
+    ASSERT_EQ(rows.size(), 2u);
+    EXPECT_EQ(rows[0], (std::vector<double>{0.0, 1.5, -2.0}));
+    EXPECT_EQ(rows[1], (std::vector<double>{1.0, 2.5, 3.0}));
+  }
+  // A semicolon file read with commas: one column per line, and the row's number is refused.
+  WriteFile(path, "t;y\n0;1.5\n");
+  EXPECT_EQ(ErrorOf(path, {}), path.string() + ":2: column 1 ('t;y'): '0;1.5' is not a number");
+}
+
+TEST(CsvReader, MissingValuesAreNaNWhereAllowedAndAnErrorNamingTheKeyElsewhere) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  WriteFile(path, "a,b,c\n1,,3\nNA,\"\",n/a\n");
+  CsvOptions options;
+  options.missing_allowed = true;
+  options.missing_values = {"NA", "n/a"};
+  const auto rows = ReadAll(path, options);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0][0], 1.0);
+  EXPECT_TRUE(std::isnan(rows[0][1]));
+  EXPECT_EQ(rows[0][2], 3.0);
+  for (const double v : rows[1]) EXPECT_TRUE(std::isnan(v));
+  options.missing_allowed = false;
+  options.missing_key = "[plant] missing";
+  EXPECT_EQ(ErrorOf(path, options),
+            path.string() +
+                ":2: column 2 ('b') is empty, a missing value; set [plant] missing to replay rows "
+                "with missing values");
+  WriteFile(path, "a,b,c\n1,2,3\n4,NA,6\n");
+  EXPECT_EQ(ErrorOf(path, options),
+            path.string() +
+                ":3: column 2 ('b') holds 'NA', a missing value; set [plant] missing to replay "
+                "rows with missing values");
+  // A token not listed is not a number.
+  options.missing_values = {};
+  EXPECT_EQ(ErrorOf(path, options), path.string() + ":3: column 2 ('b'): 'NA' is not a number");
+}
+
+// Seconds since the epoch by counting days one by one from 1970-01-01, for the check below.
+TEST(Iso8601, EveryDayFrom1900To2100IsItsDayCountTimesADay) {
+  const auto leap = [](int y) { return (y % 4 == 0 && y % 100 != 0) || y % 400 == 0; };
+  const int days_in[] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  // Days from 1900-01-01 to 1970-01-01, counted year by year.
+  std::int64_t day = 0;
+  for (int y = 1900; y < 1970; ++y) day -= leap(y) ? 366 : 365;
+  char text[40];
+  for (int y = 1900; y <= 2100; ++y) {
+    for (int m = 1; m <= 12; ++m) {
+      const int last = days_in[m - 1] + (m == 2 && leap(y) ? 1 : 0);
+      for (int d = 1; d <= last + 1; ++d) {
+        std::snprintf(text, sizeof text, "%04d-%02d-%02d", y, m, d);
+        double seconds = 0.0;
+        if (d > last) {
+          EXPECT_FALSE(ParseIso8601(text, seconds)) << text;  // no such day
+          continue;
+        }
+        ASSERT_TRUE(ParseIso8601(text, seconds)) << text;
+        ASSERT_EQ(seconds, static_cast<double>(day * 86400)) << text;
+        ++day;
+      }
+    }
+  }
+}
+
+TEST(Iso8601, TimesZonesAndFractions) {
+  struct Case {
+    const char* text;
+    double seconds;  // from Python's datetime.timestamp()
+  };
+  const Case cases[] = {
+      {"1970-01-01T00:00:00Z", 0.0},
+      {"1969-12-31T23:59:59Z", -1.0},
+      {"2000-01-01T00:00:00Z", 946684800.0},
+      {"2024-02-29T12:34:56.25+01:00", 1709206496.25},
+      {"2024-02-29 12:34:56,25+0100", 1709206496.25},
+      {"2026-12-22T08:15-05:30", 1797947100.0},
+      {"2026-12-22T13:45+00", 1797947100.0},
+      {"2026-12-22T13:45:00", 1797947100.0},  // no zone: UTC
+  };
+  for (const Case& c : cases) {
+    double seconds = 0.0;
+    ASSERT_TRUE(ParseIso8601(c.text, seconds)) << c.text;
+    EXPECT_EQ(seconds, c.seconds) << c.text;
+  }
+  for (const char* bad : {"2026-12-22T24:00", "2026-12-22T12:60", "2026-12-22T12:00:60",
+                          "2026-13-01", "2026-00-10", "2026-12-22T", "2026-12-22T12",
+                          "2026-12-22T12:00:00.", "2026-12-22T12:00+24:00", "26-12-22",
+                          "2026-12-22T12:00:00Zx", "2026/12/22", ""}) {
+    double seconds = 0.0;
+    EXPECT_FALSE(ParseIso8601(bad, seconds)) << bad;
+  }
+}
+
+TEST(CsvReader, TheTimeColumnTakesIso8601AndOtherColumnsDoNot) {
+  TempDir dir;
+  const auto path = dir / "in.csv";
+  WriteFile(path, "time,y\n2026-12-22T13:45:00Z,1\n2026-12-22T13:45:00.5Z,2\n1797947101,3\n");
+  CsvOptions options;
+  options.time_column = "time";
+  const auto rows = ReadAll(path, options);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0][0], 1797947100.0);
+  EXPECT_EQ(rows[1][0], 1797947100.5);
+  EXPECT_EQ(rows[2][0], 1797947101.0);
+  WriteFile(path, "time,y\n2026-12-22T13:45:00Z,2026-12-22\n");
+  EXPECT_EQ(ErrorOf(path, options),
+            path.string() + ":2: column 2 ('y'): '2026-12-22' is not a number");
+  WriteFile(path, "time,y\n2026-12-32T13:45:00Z,1\n");
+  EXPECT_EQ(ErrorOf(path, options),
+            path.string() +
+                ":2: column 1 ('time'): '2026-12-32T13:45:00Z' is neither a number of seconds nor "
+                "an ISO 8601 date-time");
 }
 
 // --- CsvWriter --------------------------------------------------------------------------------

@@ -13,22 +13,44 @@
 
 namespace fdi {
 
+/// The longest line a CsvReader reads by default.
+inline constexpr std::size_t kCsvMaxLineBytes = std::size_t{1} << 20;
+
+/// How a CsvReader reads its file, beyond the defaults (comma separated, every field a number).
+struct CsvOptions {
+  /// The largest line, and the key that sets it ("[plant] max_line_bytes") for the message of a
+  /// longer line (empty when the limit is fixed).
+  std::size_t max_line_bytes = kCsvMaxLineBytes;
+  std::string limit_key;
+  /// The character between fields: a comma, a semicolon, a tab, a '|'...
+  char delimiter = ',';
+  /// The column whose fields may also be ISO 8601 date-times (read as seconds since
+  /// 1970-01-01T00:00:00Z); empty for none.
+  std::string time_column;
+  /// Whether a missing value (an empty field, or one of `missing_values`) is read as NaN; when
+  /// not, it is an error, whose message names `missing_key` (the key that allows them).
+  bool missing_allowed = false;
+  std::vector<std::string> missing_values;
+  std::string missing_key;
+};
+
 /// Streams a numeric CSV file: a header row of channel names, then one row of numbers per sample,
-/// comma separated. Reads through a fixed buffer, so memory does not grow with the file.
-/// Every problem is a DataError naming the file, the line and the column (number and name):
-/// a bad or non-finite number, an empty field, a ragged row, a duplicate or empty header name, a
-/// header that is not UTF-8 text or holds a tab or a quote inside a name, more than kMaxColumns
-/// columns, a line longer than `max_line_bytes` (refused while it is read, so a file of one
-/// endless line does not fill the memory).
+/// separated by the options' delimiter. A field may be quoted ("1.5", "speed, m/s"; "" inside
+/// quotes is one quote), and may not span lines. Reads through a fixed buffer, so memory does
+/// not grow with the file. Every problem is a DataError naming the file, the line and the column
+/// (number and name): a bad or non-finite number, a missing value where none is allowed, an
+/// unclosed quote, a ragged row, a duplicate or empty header name, a header that is not UTF-8
+/// text, more than kMaxColumns columns, a line longer than `max_line_bytes` (refused while it is
+/// read, so a file of one endless line does not fill the memory).
 class FDI_EXPORT CsvReader {
  public:
-  static constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+  static constexpr std::size_t kMaxLineBytes = kCsvMaxLineBytes;
   static constexpr std::size_t kMaxColumns = 200000;
 
+  explicit CsvReader(std::filesystem::path file, CsvOptions options = {});
   /// `limit_key` names the key that sets `max_line_bytes` ("[plant] max_line_bytes"), for the
   /// message of a longer line; empty when the limit is fixed.
-  explicit CsvReader(std::filesystem::path file, std::size_t max_line_bytes = kMaxLineBytes,
-                     std::string limit_key = "");
+  CsvReader(std::filesystem::path file, std::size_t max_line_bytes, std::string limit_key = "");
   ~CsvReader();
   CsvReader(const CsvReader&) = delete;
   CsvReader& operator=(const CsvReader&) = delete;
@@ -41,6 +63,7 @@ class FDI_EXPORT CsvReader {
   int RequireColumn(std::string_view name, std::string_view needed_by) const;
 
   /// Reads the next data row into `values` (size header().size()); false at the end of the file.
+  /// A missing value, where the options allow them, is NaN.
   bool Next(std::span<double> values);
   /// The line number of the row last read (1 is the header).
   std::int64_t line() const { return line_; }
@@ -50,9 +73,17 @@ class FDI_EXPORT CsvReader {
 
   [[noreturn]] void LineTooLong() const;
 
+  // One field of a line: its text inside the quotes, if any, and without the blanks around it.
+  struct Field {
+    std::string_view text;
+    bool quoted = false;
+  };
+  // Splits `line` into fields_; throws DataError for a quote that does not close.
+  void Split(std::string_view line);
+  [[noreturn]] void Missing(std::size_t column, std::string_view text) const;
+
   std::filesystem::path file_;
-  std::size_t max_line_bytes_;
-  std::string limit_key_;
+  CsvOptions options_;
   std::FILE* stream_ = nullptr;
   std::vector<char> buffer_;
   std::size_t begin_ = 0;
@@ -60,8 +91,16 @@ class FDI_EXPORT CsvReader {
   bool eof_ = false;
   std::string carry_;
   std::vector<std::string> header_;
+  std::vector<Field> fields_;
+  int time_column_ = -1;
   std::int64_t line_ = 0;
 };
+
+/// Reads an ISO 8601 date-time, `YYYY-MM-DD`, then optionally `Thh:mm`, `:ss`, a fraction of
+/// a second and a zone (`Z`, `+hh:mm`, `+hhmm` or `+hh`; none is UTC), as seconds since
+/// 1970-01-01T00:00:00Z. A space may stand for the `T`. False for anything else, or an
+/// impossible date or time.
+FDI_EXPORT bool ParseIso8601(std::string_view text, double& seconds);
 
 /// Writes a numeric CSV: the header at construction, then rows. Numbers are written in the
 /// shortest form that reads back to the same double, so equal runs give equal bytes.
