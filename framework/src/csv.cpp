@@ -1,15 +1,15 @@
 #include "fdi/csv.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <system_error>
 #include <unordered_map>
-#include <algorithm>
-#include <limits>
 #include <utility>
 
 #include "fdi/error.hpp"
@@ -74,7 +74,6 @@ ParseResult ParseDouble(std::string_view text, double& value) {
   if (result.ec != std::errc()) return ParseResult::kNotANumber;
   return std::isfinite(value) ? ParseResult::kOk : ParseResult::kNotFinite;
 }
-
 
 std::string DelimiterName(char delimiter) {
   return delimiter == '\t' ? std::string("tabs") : "'" + std::string(1, delimiter) + "'";
@@ -155,8 +154,8 @@ bool ParseIso8601(std::string_view text, double& seconds) {
     }
   }
   if (at != text.size()) return false;
-  const std::int64_t whole = DaysFromCivil(year, month, day) * 86400 + hour * 3600 +
-                             minute * 60 + second - offset;
+  const std::int64_t whole =
+      DaysFromCivil(year, month, day) * 86400 + hour * 3600 + minute * 60 + second - offset;
   seconds = static_cast<double>(whole) + fraction;
   return true;
 }
@@ -212,7 +211,8 @@ CsvReader::CsvReader(std::filesystem::path file, CsvOptions options)
       std::string name(field.text);
       if (field.quoted) {
         // "" inside quotes is one quote.
-        for (std::size_t q = name.find("\"\""); q != std::string::npos; q = name.find("\"\"", q + 1))
+        for (std::size_t q = name.find("\"\""); q != std::string::npos;
+             q = name.find("\"\"", q + 1))
           name.erase(q, 1);
       }
       if (name.empty()) throw DataError(where + std::to_string(column) + " has an empty name");
@@ -232,6 +232,7 @@ CsvReader::CsvReader(std::filesystem::path file, CsvOptions options)
       header_.push_back(std::move(name));
     }
     if (!options_.time_column.empty()) time_column_ = Column(options_.time_column);
+    read_.assign(header_.size(), 1);
   } catch (...) {
     std::fclose(stream_);
     stream_ = nullptr;
@@ -258,8 +259,9 @@ void CsvReader::Split(std::string_view line) {
       const std::size_t first = ++at;
       for (;; ++at) {
         if (at == end) {
-          throw problem("opens a quote that does not close on its line (a field may not hold a "
-                        "line break)");
+          throw problem(
+              "opens a quote that does not close on its line (a field may not hold a "
+              "line break)");
         }
         if (line[at] != '"') continue;
         if (at + 1 < end && line[at + 1] == '"') {
@@ -286,6 +288,16 @@ void CsvReader::Split(std::string_view line) {
     if (stop >= end) break;
     at = stop + 1;
   }
+}
+
+void CsvReader::Select(const std::vector<int>& columns) {
+  read_.assign(header_.size(), 0);
+  for (const int c : columns) {
+    FDI_DEMAND(c >= 0 && static_cast<std::size_t>(c) < header_.size(),
+               "CsvReader::Select takes columns of the header");
+    read_[static_cast<std::size_t>(c)] = 1;
+  }
+  if (time_column_ >= 0) read_[static_cast<std::size_t>(time_column_)] = 1;
 }
 
 void CsvReader::Missing(std::size_t column, std::string_view text) const {
@@ -329,7 +341,7 @@ void CsvReader::LineTooLong() const {
   std::string message = file_.string() + ":" + std::to_string(line_ + 1) +
                         ": the line is longer than " + ByteSize(options_.max_line_bytes);
   message += options_.limit_key.empty() ? ", the longest line fdi reads of a CSV file"
-                                : "; raise " + options_.limit_key + " to read longer lines";
+                                        : "; raise " + options_.limit_key + " to read longer lines";
   throw DataError(message);
 }
 
@@ -403,6 +415,7 @@ bool CsvReader::Next(std::span<double> values) {
                     std::to_string(columns));
   }
   for (std::size_t k = 0; k < columns; ++k) {
+    if (read_[k] == 0) continue;
     std::string_view text = fields_[k].text;
     if (fields_[k].quoted) {
       // Blanks inside the quotes around a number, as around one without them.

@@ -90,7 +90,7 @@ bool HasHeader(const fs::path& file, const std::vector<std::string>& header) {
 
 std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::uint64_t seed,
                            std::span<const InputFile> inputs) {
-  const double ts = plant.plant_sample_period();
+  plant.plant_sample_period();  // refuses a bad period before the file is touched
   std::vector<std::string> header{"t"};
   for (const auto& out : plant.outputs()) header.push_back(out.name);
   RefuseInput(file, inputs, "The output file");
@@ -112,7 +112,7 @@ std::int64_t SimulateToCsv(Plant& plant, const fs::path& file, bool force, std::
     plant.Start(seed);
     const std::span<double> out(row.data() + 1, row.size() - 1);
     for (; plant.Step(out); ++k) {
-      row[0] = plant.start_time() + static_cast<double>(k) * ts;
+      row[0] = plant.time();
       csv.Write(row);
       if (k + 1 == kMeasured && expected > kMeasured) {
         const double per_row = static_cast<double>(csv.bytes()) / static_cast<double>(kMeasured);

@@ -104,11 +104,21 @@ Plant::~Plant() = default;
 
 void Plant::Start(std::uint64_t seed) {
   DoStart(seed);
+  stepped_ = missing_ = gap_ = 0;
 }
 
 bool Plant::Step(std::span<double> out) {
   CheckSpans(0, out.size());
-  return DoStep(out);
+  if (!DoStep(out)) return false;
+  gap_ = DoGap();
+  FDI_DEMAND(gap_ >= 0, "a plant's gap is a count of missing sample periods");
+  missing_ += gap_;
+  ++stepped_;
+  return true;
+}
+
+double Plant::time() const {
+  return start_time() + static_cast<double>(stepped_ - 1 + missing_) * plant_sample_period();
 }
 
 double Plant::plant_sample_period() const {

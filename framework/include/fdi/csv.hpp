@@ -62,6 +62,10 @@ class FDI_EXPORT CsvReader {
   /// Index of a header column; throws DataError listing the columns present when absent.
   int RequireColumn(std::string_view name, std::string_view needed_by) const;
 
+  /// Reads only these columns from now on (and the time column): the others are counted, not
+  /// read, and their values are left alone. By default every column is read.
+  void Select(const std::vector<int>& columns);
+
   /// Reads the next data row into `values` (size header().size()); false at the end of the file.
   /// A missing value, where the options allow them, is NaN.
   bool Next(std::span<double> values);
@@ -92,6 +96,7 @@ class FDI_EXPORT CsvReader {
   std::string carry_;
   std::vector<std::string> header_;
   std::vector<Field> fields_;
+  std::vector<char> read_;  // per column: whether Next reads it
   int time_column_ = -1;
   std::int64_t line_ = 0;
 };

@@ -169,6 +169,13 @@ class FDI_EXPORT Plant : public Stage {
   double start_time() const { return DoStartTime(); }
   /// Number of samples if known in advance, else -1 (for progress bars and preallocation).
   std::int64_t expected_samples() const { return DoExpectedSamples(); }
+  /// Sample periods missing just before the sample the last Step wrote (0 when it follows the
+  /// one before): a gap in a recording. A sample after a gap has no history before it, so the
+  /// chain starts its warm-up afresh there.
+  std::int64_t gap() const { return gap_; }
+  /// The time of the sample the last Step wrote [s]: the start time plus a sample period for
+  /// each sample and each missing period before it.
+  double time() const;
 
  protected:
   explicit Plant(const Params& params);
@@ -179,6 +186,12 @@ class FDI_EXPORT Plant : public Stage {
   virtual double DoSamplePeriod() const = 0;
   virtual double DoStartTime() const { return 0.0; }
   virtual std::int64_t DoExpectedSamples() const { return -1; }
+  /// The gap before the sample the last DoStep wrote (see gap()); a plant without gaps keeps 0.
+  virtual std::int64_t DoGap() const { return 0; }
+
+  std::int64_t stepped_ = 0;  // samples written since Start
+  std::int64_t missing_ = 0;  // periods missing before the last of them
+  std::int64_t gap_ = 0;
 };
 
 /// Training data for a model: one row per sample, columns in the order of the model's inputs

@@ -21,7 +21,7 @@ const ParamSchema& AdaptSchema() {
           "Fault-free time gathered before each update: at its end, a mean error off zero "
           "updates the model")
         .Min(1e-9);
-    s.Add("hold_off", 600.0, "s",
+    s.Add("hold_off", 300.0, "s",
           "After any alarm, nothing is gathered for this long (the samples still waiting out "
           "the quarantine are dropped at the alarm)")
         .Min(0);

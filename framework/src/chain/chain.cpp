@@ -8,6 +8,7 @@
 
 #include "adaptation.hpp"
 #include "fdi/error.hpp"
+#include "fdi/events.hpp"
 #include "residual_tests.hpp"
 #include "sections.hpp"
 #include "stages.hpp"
@@ -190,7 +191,7 @@ void Chain::Ready() {
   if (impl_->ready) return;
   chain::LoadModels(impl_->slots, impl_->model_files);
   chain::BindAndPrepare(impl_->slots, impl_->sample_period);
-  chain::Calibrate(impl_->slots, *impl_->training, impl_->sample_period,
+  chain::Calibrate(impl_->slots, *impl_->training,
                    impl_->run_params.GetBool("restart_after_warmup"));
   impl_->adaptation->Prepare(impl_->slots, *impl_->training);
   impl_->ready = true;
@@ -246,12 +247,22 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
     for (;; ++k) {
       running = &plant;
       if (!plant.Step(plant_out)) break;
-      const double t = plant.start_time() + static_cast<double>(k) * impl.sample_period;
+      const double t = plant.time();
+      if (plant.gap() > 0) {
+        // After a gap in the recording the chain starts again: its stages from scratch, its
+        // delayed reads and its warm-up from this sample.
+        w.Resume(k);
+        for (auto& slot : impl.slots) slot.stage->Reset();
+        if (outputs.events != nullptr) {
+          outputs.events->Write(k, t, "gap", "plant",
+                                std::to_string(plant.gap()) + " samples missing; warm-up restarts");
+        }
+      }
       w.bus[0] = t;
       w.Push(0, k);
       // The stages start afresh once every delayed tap holds real samples, so nothing they
       // accumulated from the repeated first sample carries over.
-      if (k == w.warmup && k > 0 && impl.run_params.GetBool("restart_after_warmup")) {
+      if (w.warmed(k) && impl.run_params.GetBool("restart_after_warmup")) {
         for (auto& slot : impl.slots) slot.stage->Reset();
       }
       for (std::size_t s = 0; s < impl.slots.size(); ++s) {
@@ -266,7 +277,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
         w.Push(static_cast<int>(s) + 1, k);
       }
       running = nullptr;
-      const bool warmup = k < w.warmup;
+      const bool warmup = w.warming(k);
       const Decision::Verdict verdict =
           decision.Judge(k, t, w.bus, impl.evaluated, warmup, outputs.events);
       for (std::size_t f = 0; f < flags.size(); ++f) flags[f] = w.bus[read.faults[f]];
@@ -281,10 +292,8 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
     throw;
   } catch (const std::exception& e) {
     const std::string who = running != nullptr ? running->who() : std::string("the chain");
-    const std::string message =
-        who + " failed at sample " + std::to_string(k) +
-        " (t = " + parse::Format(plant.start_time() + static_cast<double>(k) * impl.sample_period) +
-        " s): " + e.what();
+    const std::string message = who + " failed at sample " + std::to_string(k) +
+                                " (t = " + parse::Format(plant.time()) + " s): " + e.what();
     // A bad data file stays a bad input; anything else is a failure while running.
     if (dynamic_cast<const DataError*>(&e) != nullptr) throw DataError(message);
     throw RunError(message);

@@ -80,8 +80,8 @@ std::int64_t HeldOutFrom(const std::vector<Slot>& slots, Plant& source, std::uin
 
 // Streams data plant `i` through the stages of one pass.
 void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::size_t i,
-                    double sample_period, bool restart_after_warmup,
-                    const std::vector<const Stage*>& stages, PassPlan& plan) {
+                    bool restart_after_warmup, const std::vector<const Stage*>& stages,
+                    PassPlan& plan) {
   auto stage = data.MakePlant(i);
   auto& source = static_cast<Plant&>(*stage);
   Wiring w = Wire(source, stages, false);
@@ -97,9 +97,13 @@ void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::siz
   const std::span<double> plant_out(w.bus.data() + w.plant_begin,
                                     static_cast<std::size_t>(w.plant_count));
   for (std::int64_t k = 0; source.Step(plant_out); ++k) {
-    w.bus[0] = source.start_time() + static_cast<double>(k) * sample_period;
+    w.bus[0] = source.time();
+    if (source.gap() > 0) {
+      w.Resume(k);  // as in a run: start again after a gap
+      for (auto& slot : slots) slot.stage->Reset();
+    }
     w.Push(0, k);
-    if (k == w.warmup && k > 0 && restart_after_warmup) {
+    if (w.warmed(k) && restart_after_warmup) {
       for (auto& slot : slots) slot.stage->Reset();  // as in a run: start after the warm-up
     }
     for (std::size_t s = 0; s < slots.size(); ++s) {
@@ -107,7 +111,7 @@ void CalibrationRun(std::vector<Slot>& slots, const TrainingData& data, std::siz
       Slot& slot = slots[s];
       w.Gather(s, k, slot.in);
       if (plan.observe[s]) {
-        if (k >= w.warmup && (k >= held_out_from || !slot.stage->calibrates_on_held_out())) {
+        if (!w.warming(k) && (k >= held_out_from || !slot.stage->calibrates_on_held_out())) {
           slot.stage->ObserveCalibration(slot.in);
         }
         continue;
@@ -205,7 +209,12 @@ TrainingSet TrainingData::Assemble(const Model& model) const {
     source.Start(seed() + i);
     std::vector<double> sample(source.outputs().size());
     std::vector<std::vector<double>> rows;
-    while (source.Step(sample)) rows.push_back(sample);
+    std::vector<std::int64_t> segment;  // per row: the first row after the last gap before it
+    while (source.Step(sample)) {
+      const auto k = static_cast<std::int64_t>(rows.size());
+      segment.push_back(source.gap() > 0 || k == 0 ? k : segment.back());
+      rows.push_back(sample);
+    }
     const auto n = static_cast<std::int64_t>(rows.size());
     const std::int64_t usable = n - depth;
     if (usable < 2) {
@@ -215,6 +224,7 @@ TrainingSet TrainingData::Assemble(const Model& model) const {
     const auto n_valid =
         static_cast<std::int64_t>(std::floor(fraction * static_cast<double>(usable)));
     for (std::int64_t k = depth; k < n; ++k) {
+      if (k - depth < segment[static_cast<std::size_t>(k)]) continue;  // its delays cross a gap
       std::vector<double> x, y;
       for (std::size_t j = 0; j < input_channels.size(); ++j) {
         x.push_back(rows[static_cast<std::size_t>(k - model.inputs()[j].delay)]
@@ -363,8 +373,7 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
   return reports;
 }
 
-void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample_period,
-               bool restart_after_warmup) {
+void Calibrate(std::vector<Slot>& slots, const TrainingData& data, bool restart_after_warmup) {
   if (!Pending(slots)) return;
   if (!data.has_data()) {
     std::vector<std::string> names;
@@ -381,7 +390,7 @@ void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample
     FDI_DEMAND(pass <= slots.size(), "calibration passes are bounded by the stage count");
     PassPlan plan;
     for (const std::size_t i : data.calibration_plants()) {
-      CalibrationRun(slots, data, i, sample_period, restart_after_warmup, stages, plan);
+      CalibrationRun(slots, data, i, restart_after_warmup, stages, plan);
     }
     for (std::size_t s = 0; s < slots.size(); ++s) {
       if (plan.observe[s]) slots[s].stage->FinishCalibration();

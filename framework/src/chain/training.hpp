@@ -89,7 +89,6 @@ std::vector<TrainReport> TrainModels(std::vector<Slot>& slots, const TrainingDat
 /// Calibrates every stage that needs it on the fault-free data, in passes: each pass calibrates
 /// the stages whose inputs come from stages that are ready. With `restart_after_warmup` the
 /// stages are reset when the warm-up ends, as in a run. Stages are reset after.
-void Calibrate(std::vector<Slot>& slots, const TrainingData& data, double sample_period,
-               bool restart_after_warmup);
+void Calibrate(std::vector<Slot>& slots, const TrainingData& data, bool restart_after_warmup);
 
 }  // namespace fdi::chain

@@ -58,6 +58,16 @@ struct Wiring {
   std::vector<std::int64_t> history_mask;    // per channel: ring size - 1 (a power of two)
   std::vector<std::vector<int>> tapped_out;  // per writer (0 = plant, s + 1 = stage s)
   int warmup = 0;                            // the longest delay read
+  std::int64_t segment = 0;  // the first sample after the plant's last gap (0 without one)
+
+  /// Starts a segment at sample k, the first after a gap: delayed reads go back to it and no
+  /// further, and its warm-up begins.
+  void Resume(std::int64_t k) { segment = k; }
+  /// Whether sample k is in the warm-up of its segment: a delayed read reaches before the
+  /// segment's first sample.
+  bool warming(std::int64_t k) const { return k < segment + warmup; }
+  /// Whether sample k is the first after its segment's warm-up, where the stages start afresh.
+  bool warmed(std::int64_t k) const { return warmup > 0 && k == segment + warmup; }
 
   /// Adds a channel the chain's decision writes (no stage reads it).
   int AddDecisionChannel(const std::string& name, const std::string& who);
@@ -71,7 +81,8 @@ struct Wiring {
     }
   }
 
-  /// Gathers stage `s`'s inputs at sample k into `in` (delayed reads before sample 0 repeat it).
+  /// Gathers stage `s`'s inputs at sample k into `in` (delayed reads before the first sample of
+  /// its segment repeat that sample).
   void Gather(std::size_t s, std::int64_t k, std::vector<double>& in) const {
     const auto& t = taps[s];
     for (std::size_t i = 0; i < t.size(); ++i) {
@@ -80,7 +91,7 @@ struct Wiring {
       if (tap.delay == 0) {
         in[i] = bus[ch];
       } else {
-        const std::int64_t at = std::max<std::int64_t>(k - tap.delay, 0);
+        const std::int64_t at = std::max<std::int64_t>(k - tap.delay, segment);
         in[i] = history[ch][static_cast<std::size_t>(at & history_mask[ch])];
       }
     }
