@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <tuple>
 
 #include "fdi/chain.hpp"
 #include "fdi/config.hpp"
@@ -328,6 +329,92 @@ TEST(Chain, SameSeedGivesTheSameBytes) {
   RunToFolder(*chain, out / "b", false, 7);
   EXPECT_EQ(test::ReadText(out / "a" / "traces.csv"), test::ReadText(out / "b" / "traces.csv"));
   EXPECT_EQ(test::ReadText(out / "a" / "events.csv"), test::ReadText(out / "b" / "events.csv"));
+}
+
+// A recording with gaps, replayed with missing = skip: y(k) = 2 u(k - 2) + 1 with u cycling 0..6,
+// one value missing from train.csv at row 50 and from test.csv at row 100. A model reading u[-2]
+// fits the relation exactly only if no training row reaches across the gap; after the gap in the
+// run its delayed read repeats the first sample after it, and the warm-up starts again.
+TEST(Chain, AfterAGapTheChainStartsItsWarmUpAndDelayedReadsAfresh) {
+  test::TempDir dir;
+  const auto u = [](int k) { return k % 7; };
+  for (const auto& [name, rows, hole] :
+       {std::tuple{"train.csv", 200, 50}, {"test.csv", 150, 100}}) {
+    std::ostringstream csv;
+    csv << "t,u,y\n";
+    for (int k = 0; k < rows; ++k) {
+      const int delayed = u(std::max(k - 2, 0));
+      csv << k << "," << u(k) << ",";
+      if (k != hole) csv << 2 * delayed + 1;
+      csv << "\n";
+    }
+    test::WriteText(dir / name, csv.str());
+  }
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  auto chain = Chain::Build(Config::FromText(R"(
+[plant]
+plugin = csv_replay
+file = test.csv
+missing = skip
+
+[data.train]
+plugin = csv_replay
+file = train.csv
+missing = skip
+
+[train]
+data = data.train
+validation_fraction = 0
+
+[model.y]
+plugin = linear
+inputs = u[-2]
+target = y
+output = y_hat
+file = y.json
+)",
+                                             "chain.ini", dir.path()),
+                            loader);
+  std::ostringstream log;
+  chain->Train(log);
+  test::TempDir out;
+  const MetricsSummary m = RunToFolder(*chain, out / "run", false, 1).metrics;
+  // Trained on rows whose delays stay within their segment: exact.
+  for (Stage* stage : chain->stages()) {
+    if (stage->section() != "model.y") continue;
+    const auto& layer = static_cast<const Model&>(*stage).network_view()->layers.back();
+    const auto& view = *static_cast<const Model&>(*stage).network_view();
+    // y = s (w (u - o_in) / s_in + b) + o: the slope and the intercept in channel units.
+    const double slope = view.output_scale[0] * layer.weights(0, 0) / view.input_scale[0];
+    const double intercept =
+        view.output_offset[0] + view.output_scale[0] * layer.bias[0] - slope * view.input_offset[0];
+    EXPECT_NEAR(slope, 2.0, 1e-9);
+    EXPECT_NEAR(intercept, 1.0, 1e-9);
+  }
+  // Two warm-ups of two samples: at the start and after the gap.
+  EXPECT_EQ(m.samples, 149);
+  EXPECT_EQ(m.warmup_s, 4.0);
+  EXPECT_THAT(test::ReadText(out / "run" / "events.csv"),
+              HasSubstr("100,101,gap,plant,1 samples missing; warm-up restarts"));
+  // In the traces: t jumps over the missing row; y_hat after the gap reads u from after it.
+  std::istringstream traces(test::ReadText(out / "run" / "traces.csv"));
+  std::string line;
+  std::getline(traces, line);
+  EXPECT_THAT(line, HasSubstr("t,u,y,y_hat"));
+  std::vector<std::vector<double>> rows;
+  while (std::getline(traces, line)) {
+    std::vector<double> row;
+    std::istringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) row.push_back(std::stod(field));
+    rows.push_back(row);
+  }
+  ASSERT_EQ(rows.size(), 149u);
+  EXPECT_EQ(rows[99][0], 99.0);
+  EXPECT_EQ(rows[100][0], 101.0);
+  EXPECT_NEAR(rows[100][3], 2 * u(101) + 1, 1e-9);  // u[-2] repeats the segment's first sample
+  EXPECT_NEAR(rows[101][3], 2 * u(101) + 1, 1e-9);
+  EXPECT_NEAR(rows[102][3], 2 * u(101) + 1, 1e-9);  // 103 reads 101
+  EXPECT_NEAR(rows[103][3], 2 * u(102) + 1, 1e-9);
 }
 
 TEST(Chain, RunFolderIsNeverOverwrittenSilently) {
