@@ -395,7 +395,7 @@ file = y.json
   EXPECT_EQ(m.samples, 149);
   EXPECT_EQ(m.warmup_s, 4.0);
   EXPECT_THAT(test::ReadText(out / "run" / "events.csv"),
-              HasSubstr("100,101,gap,plant,1 samples missing; warm-up restarts"));
+              HasSubstr("100,101,gap,plant,1 sample missing; warm-up restarts"));
   // In the traces: t jumps over the missing row; y_hat after the gap reads u from after it.
   std::istringstream traces(test::ReadText(out / "run" / "traces.csv"));
   std::string line;

@@ -254,8 +254,10 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
         w.Resume(k);
         for (auto& slot : impl.slots) slot.stage->Reset();
         if (outputs.events != nullptr) {
+          const std::int64_t gap = plant.gap();
           outputs.events->Write(k, t, "gap", "plant",
-                                std::to_string(plant.gap()) + " samples missing; warm-up restarts");
+                                std::to_string(gap) + (gap == 1 ? " sample" : " samples") +
+                                    " missing; warm-up restarts");
         }
       }
       w.bus[0] = t;
