@@ -415,6 +415,11 @@ file = y.json
   EXPECT_NEAR(rows[101][3], 2 * u(101) + 1, 1e-9);
   EXPECT_NEAR(rows[102][3], 2 * u(101) + 1, 1e-9);  // 103 reads 101
   EXPECT_NEAR(rows[103][3], 2 * u(102) + 1, 1e-9);
+  // The next run starts from its first sample again, not from the last run's gap.
+  const MetricsSummary again = RunToFolder(*chain, out / "again", false, 1).metrics;
+  EXPECT_EQ(again.warmup_s, 4.0);
+  EXPECT_EQ(test::ReadText(out / "again" / "traces.csv"),
+            test::ReadText(out / "run" / "traces.csv"));
 }
 
 TEST(Chain, RunFolderIsNeverOverwrittenSilently) {

@@ -434,8 +434,9 @@ void Adaptation::Finish(Adapted& a, std::int64_t k, double t, std::vector<Slot>&
     // where the model works, over its whole training envelope: with E the mean of phi phi' over
     // the training data, |E^(1/2) d|^2 is the mean square change there of an output whose
     // weights move by d. The step d_j of output j, within the columns of V_j (every weight, or
-    // the gain, the offset and the modes: the level's weights w_j, the bias and the leading
-    // modes of phi), is V_j x with
+    // the gain, the offset, the square and the modes: the level's weights w_j, the bias, the fit
+    // q_j of the output's square where `curvature` names the model, and the leading modes of
+    // phi), is V_j x with
     //   V_j' (A + mu n E) V_j x = V_j' (b_j - A w_j),
     // the minimum of the squared error plus mu n times that change.
     LeastSquaresSums fit = reference;
@@ -449,7 +450,8 @@ void Adaptation::Finish(Adapted& a, std::int64_t k, double t, std::vector<Slot>&
       const Eigen::VectorXd w = level.row(j).transpose();
       Eigen::MatrixXd v;
       if (s.gain_only) {
-        // An orthonormal basis of span{w, bias, modes} (a mode may lie in the span of the others).
+        // An orthonormal basis of span{w, bias, the square's direction, modes} (one may lie in
+        // the span of the others).
         const Eigen::Index modes = a.modes.cols(), extra = a.curvature.size() > 0 ? 1 : 0;
         Eigen::MatrixXd span = Eigen::MatrixXd::Zero(features, 2 + extra + modes);
         span.col(0) = w.normalized();

@@ -230,6 +230,7 @@ RunResult Chain::Run(std::uint64_t seed, const RunOutputs& outputs) {
   Plant& plant = *impl.plant;
   Decision& decision = *impl.decision;
   plant.Start(seed);
+  w.Resume(0);
   impl.adaptation->Reset(impl.slots);
   for (auto& slot : impl.slots) slot.stage->Reset();
   decision.Reset();
