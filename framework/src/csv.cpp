@@ -147,8 +147,9 @@ bool ParseIso8601(std::string_view text, double& seconds) {
       const int sign = text[at++] == '-' ? -1 : 1;
       unsigned oh = 0, om = 0;
       if (!Digits(text, at, 2, oh)) return false;
-      if (at < text.size() && text[at] == ':') ++at;
-      if (at < text.size() && !Digits(text, at, 2, om)) return false;
+      const bool colon = at < text.size() && text[at] == ':';
+      if (colon) ++at;
+      if ((colon || at < text.size()) && !Digits(text, at, 2, om)) return false;
       if (oh > 23 || om > 59) return false;
       offset = sign * (static_cast<std::int64_t>(oh) * 3600 + om * 60);
     }
