@@ -19,6 +19,7 @@ add_library(fdi_core SHARED
   src/network_view.cpp
   src/params.cpp
   src/plugin_abi.cpp
+  src/scenario.cpp
   src/stage.cpp
   src/text.cpp
 )
@@ -91,6 +92,7 @@ if(FDI_BUILD_TESTS)
     test/metrics_test.cpp
     test/network_view_test.cpp
     test/params_test.cpp
+    test/scenario_test.cpp
     test/text_test.cpp
   )
   target_link_libraries(fdi_framework_test PRIVATE fdi GTest::gmock GTest::gtest_main fdi_dev_flags)

@@ -13,8 +13,8 @@
 #include <string_view>
 
 #include "fdi/error.hpp"
+#include "fdi/random.hpp"
 #include "fuzz/fuzz_support.hpp"
-#include "plants/ship_propulsion/random.hpp"
 #include "plants/ship_propulsion/scenario.hpp"
 
 namespace {
@@ -77,8 +77,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const std::uint64_t run_seed : {std::uint64_t{0}, std::uint64_t{1}, ~std::uint64_t{0}}) {
     DrawFaults(s, run_seed);
     // The plant's profile generator of this run.
-    std::uint64_t profile_seed = fdi::ship::RunSeed(s.seed, run_seed) ^ 0x5bd1e995ULL;
-    std::mt19937_64 rng(fdi::ship::SplitMix(profile_seed));
+    std::mt19937_64 rng = fdi::StreamOf(fdi::RunSeed(s.seed, run_seed), 0x5bd1e995ULL);
     DrawProfile(s.lever, s.duration, rng);
     DrawProfile(s.pitch, s.duration, rng);
     DrawProfile(s.shaft_speed, s.duration, rng);

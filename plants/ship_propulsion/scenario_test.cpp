@@ -126,8 +126,8 @@ TEST(Scenario, FaultsTakeTheirDefaultSizeWhenItIsLeftOut) {
   EXPECT_EQ(s.faults[2].size, -0.20);
   EXPECT_EQ(s.faults[3].size, 0.1);
   EXPECT_EQ(s.faults[4].size, 0.01);
-  EXPECT_EQ(s.faults[1].kind, "offset");
-  EXPECT_EQ(s.faults[4].rise, 100.0);
+  EXPECT_EQ(s.faults[1].Option("kind"), "offset");
+  EXPECT_EQ(s.faults[4].Option("rise"), "100");
 }
 
 TEST(Scenario, FaultsReadKindAndRise) {
@@ -136,10 +136,10 @@ TEST(Scenario, FaultsReadKindAndRise) {
       "fault = shaft_speed_low 10 20 kind=loss\nfault = pitch_leak 30 40 0.02 rise=50\n",
       "s.ini");
   ASSERT_EQ(s.faults.size(), 2u);
-  EXPECT_EQ(s.faults[0].kind, "loss");
+  EXPECT_EQ(s.faults[0].Option("kind"), "loss");
   EXPECT_EQ(s.faults[0].size, -0.25);
   EXPECT_EQ(s.faults[1].size, 0.02);
-  EXPECT_EQ(s.faults[1].rise, 50.0);
+  EXPECT_EQ(s.faults[1].Option("rise"), "50");
   EXPECT_EQ(s.faults[1].start, 30.0);
   EXPECT_EQ(s.faults[1].duration, 40.0);
 }
@@ -506,7 +506,7 @@ TEST(Scenario, FaultFieldsReadRangesAndSign) {
   EXPECT_EQ(loss.start_range->hi, 20.0);
   EXPECT_FALSE(loss.size_range.has_value());
   EXPECT_EQ(loss.size, -0.25);  // the default size, fixed
-  EXPECT_EQ(loss.kind, "loss");
+  EXPECT_EQ(loss.Option("kind"), "loss");
   EXPECT_FALSE(s.faults_per_run.has_value());
 }
 

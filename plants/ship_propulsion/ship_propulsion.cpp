@@ -14,61 +14,13 @@
 #include "fdi/csv.hpp"
 #include "fdi/io.hpp"
 #include "fdi/plugin.hpp"
-#include "random.hpp"
+#include "fdi/random.hpp"
 #include "scenario.hpp"
 #include "ship_model.hpp"
 
 namespace fdi::plugins {
 
 namespace {
-
-// The set-points (lever, pitch, shaft speed), held between their steps and read at increasing
-// times: one list of change times for all three, so a tick between changes costs one comparison.
-class SetPoints {
- public:
-  struct Values {
-    double lever, pitch, shaft;
-  };
-  struct Step {
-    double t;
-    Values values;
-  };
-  void Set(std::vector<Step> steps, const Values& initial) {
-    steps_ = std::move(steps);
-    next_ = 0;
-    now_ = initial;
-    next_t_ = steps_.empty() ? HUGE_VAL : steps_.front().t;
-  }
-  const Values& At(double t) {
-    if (t + 1e-9 >= next_t_) {
-      while (next_ < steps_.size() && steps_[next_].t <= t + 1e-9) now_ = steps_[next_++].values;
-      next_t_ = next_ < steps_.size() ? steps_[next_].t : HUGE_VAL;
-    }
-    return now_;
-  }
-
- private:
-  std::vector<Step> steps_;
-  std::size_t next_ = 0;
-  double next_t_ = HUGE_VAL;
-  Values now_{};
-};
-
-// The two step lists of separate mode as one, from the initial values on.
-std::vector<SetPoints::Step> Merge(const std::vector<ship::Profile::Step>& pitch,
-                                   const std::vector<ship::Profile::Step>& shaft,
-                                   SetPoints::Values values) {
-  std::vector<SetPoints::Step> steps;
-  std::size_t i = 0, j = 0;
-  while (i < pitch.size() || j < shaft.size()) {
-    const double t = std::min(i < pitch.size() ? pitch[i].t : HUGE_VAL,
-                              j < shaft.size() ? shaft[j].t : HUGE_VAL);
-    while (i < pitch.size() && pitch[i].t == t) values.pitch = pitch[i++].value;
-    while (j < shaft.size() && shaft[j].t == t) values.shaft = shaft[j++].value;
-    steps.push_back({t, values});
-  }
-  return steps;
-}
 
 ship::PropellerTable ReadTable(const std::filesystem::path& file) {
   CsvReader csv(file);
@@ -228,13 +180,15 @@ class ShipPropulsion final : public Plant {
         std::find(fault_names_.begin(), fault_names_.end(), f.name) - fault_names_.begin());
     Kind kind = Kind::kPitchLeak;
     if (f.name == "shaft_speed_high" || f.name == "shaft_speed_low") {
-      kind = f.kind == "loss" ? Kind::kShaftLoss : Kind::kShaftOffset;
+      kind = f.name == "shaft_speed_low" && f.Option("kind") == "loss" ? Kind::kShaftLoss
+                                                                       : Kind::kShaftOffset;
     } else if (f.name == "engine_gain") {
       kind = Kind::kEngineGain;
     } else if (f.name == "pitch_sensor") {
       kind = Kind::kPitchSensor;
     }
-    return {kind, flag, f.start, f.start + f.duration, f.size, f.rise};
+    const double rise = kind == Kind::kPitchLeak ? *parse::Double(f.Option("rise")) : 0.0;
+    return {kind, flag, f.start, f.end(), f.size, rise};
   }
 
   static ship::Parameters ReadParameters(const Params& p) {
@@ -271,11 +225,10 @@ class ShipPropulsion final : public Plant {
   void DoStart(std::uint64_t seed) override {
     // The run's seed mixed with the scenario's: the same pair gives the same bytes, and a bench
     // over run seeds draws new noise, new random profiles and new faults from one scenario file.
-    const std::uint64_t base = ship::RunSeed(scenario_.seed, seed);
+    const std::uint64_t base = RunSeed(scenario_.seed, seed);
     for (std::size_t c = 0; c < std::size(streams_); ++c)
       streams_[c].Seed(base + 1000003 * (c + 1));
-    std::uint64_t profile_seed = base ^ 0x5bd1e995ULL;
-    std::mt19937_64 profile_rng(ship::SplitMix(profile_seed));
+    std::mt19937_64 profile_rng = StreamOf(base, 0x5bd1e995ULL);
     const auto& s = scenario_;
     // The faults of this run (their own generator from the same seed): the others stay off.
     faults_.clear();
@@ -288,27 +241,25 @@ class ShipPropulsion final : public Plant {
     }
     drift_factors_.assign(drift_names_.size(), 1.0);
     double theta0, n0;
+    // The set-points lever, pitch and shaft speed: the combinator's are steps wherever the
+    // lever's are.
     if (s.separate) {
       theta0 = *s.initial_pitch;
       n0 = *s.initial_shaft_speed;
-      const SetPoints::Values initial{0.0, theta0, n0};
-      set_points_.Set(Merge(s.pitch.Draw(profile_rng, s.duration),
-                            s.shaft_speed.Draw(profile_rng, s.duration), initial),
-                      initial);
+      set_points_ = scenario::Schedule(
+          {0.0, theta0, n0},
+          {{}, s.pitch.Draw(profile_rng, s.duration), s.shaft_speed.Draw(profile_rng, s.duration)});
     } else {
-      // The combinator's set-points are steps wherever the lever's are.
-      const auto combinator = [&](double lever) {
-        return SetPoints::Values{lever, ship::CombinatorPitch(p_, lever),
-                                 ship::CombinatorShaftSpeed(p_, lever)};
-      };
-      std::vector<SetPoints::Step> steps;
-      for (const auto& step : s.lever.Draw(profile_rng, s.duration)) {
-        steps.push_back({step.t, combinator(step.value)});
+      std::vector<scenario::Profile::Step> lever = s.lever.Draw(profile_rng, s.duration), pitch,
+                                           shaft;
+      for (const auto& step : lever) {
+        pitch.push_back({step.t, ship::CombinatorPitch(p_, step.value)});
+        shaft.push_back({step.t, ship::CombinatorShaftSpeed(p_, step.value)});
       }
-      const SetPoints::Values initial = combinator(*s.initial_lever);
-      theta0 = initial.pitch;
-      n0 = initial.shaft;
-      set_points_.Set(std::move(steps), initial);
+      const double lever0 = *s.initial_lever;
+      theta0 = ship::CombinatorPitch(p_, lever0);
+      n0 = ship::CombinatorShaftSpeed(p_, lever0);
+      set_points_ = scenario::Schedule({lever0, theta0, n0}, {lever, pitch, shaft});
     }
     const ship::Model::Steady steady = model_.SteadyState(theta0, n0);
     x_ = steady.x;
@@ -343,10 +294,10 @@ class ShipPropulsion final : public Plant {
     theta_m_ = x_.theta + dtheta + v_theta;
     n_m_ = loss ? 0.0 : x_.n + dn + v_n;
 
-    const SetPoints::Values& set = set_points_.At(t);
-    lever_now_ = set.lever;
-    theta_ref_ = set.pitch;
-    const double n_set = set.shaft;
+    const std::span<const double> set = set_points_.At(t);  // lever, pitch, shaft speed
+    lever_now_ = set[0];
+    theta_ref_ = set[1];
+    const double n_set = set[2];
     n_ref_ += std::clamp(n_set - n_ref_, -n_ref_step_, n_ref_step_);
 
     // PI governor with anti-windup: integrate only while the fuel index is not saturated.
@@ -433,8 +384,8 @@ class ShipPropulsion final : public Plant {
   int drift_of_[4] = {-1, -1, -1, -1};  // index in drift_names_ of k_r, k_t, k_q, k_y, or -1
   std::vector<double> drift_factors_;   // per parameter of drift_names_, at the last tick
   // run state
-  ship::NormalStream streams_[5];  // theta, n, U, Y, T_ext
-  SetPoints set_points_;
+  NormalStream streams_[5];  // theta, n, U, Y, T_ext
+  scenario::Schedule set_points_;
   ship::State x_;
   ship::Inputs in_;
   double n_ref_ = 0.0;

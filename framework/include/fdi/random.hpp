@@ -1,13 +1,14 @@
 #pragma once
 
-// Seeded random streams for the plant: the same seed gives the same numbers on every platform
-// (no std:: distributions, whose algorithms differ between standard libraries).
+// Seeded random streams for simulated plants: the same seed gives the same numbers on every
+// platform (no std:: distributions, whose algorithms differ between standard libraries).
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <random>
 
-namespace fdi::ship {
+namespace fdi {
 
 /// SplitMix64 (Steele, Lea and Flood 2014): turns one seed into well-mixed seeds.
 inline std::uint64_t SplitMix(std::uint64_t& x) {
@@ -22,6 +23,19 @@ inline std::uint64_t SplitMix(std::uint64_t& x) {
 inline std::uint64_t RunSeed(std::uint64_t scenario_seed, std::uint64_t run_seed) {
   std::uint64_t mix = scenario_seed * 0x9e3779b97f4a7c15ULL ^ run_seed;
   return SplitMix(mix);
+}
+
+/// A generator of its own for one purpose of a run: the run seed mixed with a constant that
+/// names the purpose, so that drawing more for one purpose moves no other's numbers.
+inline std::mt19937_64 StreamOf(std::uint64_t run_seed, std::uint64_t purpose) {
+  std::uint64_t seed = run_seed ^ purpose;
+  return std::mt19937_64(SplitMix(seed));
+}
+
+/// Uniform in [lo, hi) from the top 53 bits of one draw. mt19937_64's bits are the same
+/// everywhere; std::uniform_real_distribution's are not.
+inline double UniformIn(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
 }
 
 /// Standard normal numbers: xoshiro256** (Blackman and Vigna 2018) bits and the ziggurat method
@@ -109,4 +123,4 @@ class NormalStream {
   std::uint64_t s_[4] = {1, 2, 3, 4};
 };
 
-}  // namespace fdi::ship
+}  // namespace fdi
