@@ -21,7 +21,14 @@ add_executable(ship_bench ship_bench.cpp)
 target_link_libraries(ship_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
                       fdi_ship_propulsion_builtin)
 
-foreach(bench fdi_chain_bench ship_bench)
+# Samples per second of the three_tank plant against its physics driven by a hand loop. See
+# three_tank_bench.cpp.
+add_executable(three_tank_bench three_tank_bench.cpp)
+target_link_libraries(three_tank_bench PRIVATE fdi::fdi benchmark::benchmark fdi_dev_flags
+                      fdi_three_tank_builtin)
+target_include_directories(three_tank_bench PRIVATE ${PROJECT_SOURCE_DIR}/plants/three_tank)
+
+foreach(bench fdi_chain_bench ship_bench three_tank_bench)
   target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
 

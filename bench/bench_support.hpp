@@ -154,6 +154,25 @@ inline void BM_Plant(benchmark::State& state, fdi::Plant* plant, std::uint64_t s
   CountSamples(state, samples);
 }
 
+/// One Plant::Step per iteration, from one Start with `seed` (the end of the scenario starts it
+/// again, untimed): the cost of a sample.
+inline void BM_PlantStep(benchmark::State& state, fdi::Plant* plant, std::uint64_t seed) {
+  std::vector<double> out(plant->outputs().size());
+  const std::span<double> span(out);
+  plant->Start(seed);
+  for (auto _ : state) {
+    if (!plant->Step(span)) {
+      state.PauseTiming();
+      plant->Start(seed);
+      state.ResumeTiming();
+      continue;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  CountSamples(state, 1);
+}
+
 /// Runs `main` and turns an exception into a message naming the program and exit status 1.
 template <class F>
 int Guarded(const char* program, F&& main) {

@@ -61,42 +61,13 @@ lever_dwell = 300 900
 
 using fdi::test::TempDir;
 
-// A ship_propulsion plant from the built-in registry, as tests/support MakeStage does it.
+// A ship_propulsion plant from the built-in registry.
 fdi::Instance<fdi::Plant> MakePlant(const fdi::PluginLoader& loader, const fs::path& dir,
                                     bool noise, int substeps) {
   const std::string text = "[plant]\nplugin = ship_propulsion\nscenario = scenario.ini\nnoise = " +
                            std::string(noise ? "true" : "false") +
                            "\nsubsteps = " + std::to_string(substeps) + "\n";
-  const fdi::Config config = fdi::Config::FromText(text, "ship_bench.ini", dir);
-  const auto plugin = loader.Open(config.Value("plant", "plugin"));
-  const fdi::Params params = fdi::Resolve(config, "plant", plugin->schema(), plugin->name());
-  fdi::Instance<fdi::Stage> stage = plugin->Create(params);
-  auto* plant = dynamic_cast<fdi::Plant*>(stage.get());
-  if (plant == nullptr) throw std::runtime_error("ship_propulsion is not a plant");
-  fdi::StageDeleter deleter = stage.get_deleter();
-  stage.release();
-  return fdi::Instance<fdi::Plant>(plant, std::move(deleter));
-}
-
-void BM_Ship(benchmark::State& state, fdi::Plant* plant) {
-  std::vector<double> out(plant->outputs().size());
-  const std::span<double> span(out);
-  plant->Start(kSeed);
-  for (auto _ : state) {
-    if (!plant->Step(span)) {  // the end of the scenario: start over, untimed
-      state.PauseTiming();
-      plant->Start(kSeed);
-      state.ResumeTiming();
-      continue;
-    }
-    benchmark::DoNotOptimize(out.data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(state.iterations());
-  // Seconds per sample (shown as e.g. 450n), the inverse of items_per_second.
-  state.counters["per_sample"] =
-      benchmark::Counter(static_cast<double>(state.iterations()),
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  return fdi::bench::MakePlant(loader, fdi::Config::FromText(text, "ship_bench.ini", dir));
 }
 
 int Main(int argc, char** argv) {
@@ -124,7 +95,7 @@ int Main(int argc, char** argv) {
   }
   std::cout << "channels per sample: " << plants.front()->outputs().size() << "\n" << std::flush;
   for (std::size_t i = 0; i < plants.size(); ++i) {
-    benchmark::RegisterBenchmark(names[i].c_str(), BM_Ship, plants[i].get())
+    benchmark::RegisterBenchmark(names[i].c_str(), fdi::bench::BM_PlantStep, plants[i].get(), kSeed)
         ->Unit(benchmark::kNanosecond)
         ->UseRealTime()
         ->ReportAggregatesOnly(true);

@@ -18,6 +18,7 @@ add_library(fdi_fuzz_parsers STATIC
   ${PROJECT_SOURCE_DIR}/framework/src/json.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/network_view.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/params.cpp
+  ${PROJECT_SOURCE_DIR}/framework/src/scenario.cpp
   ${PROJECT_SOURCE_DIR}/framework/src/text.cpp
   ${PROJECT_SOURCE_DIR}/plants/ship_propulsion/scenario.cpp
   ${PROJECT_SOURCE_DIR}/plugins/linear/model_file.cpp

@@ -1,2 +1,3 @@
 add_subdirectory(csv_replay)
 add_subdirectory(ship_propulsion)
+add_subdirectory(three_tank)

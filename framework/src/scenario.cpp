@@ -552,6 +552,24 @@ std::vector<FaultSpec> Common::FaultsOfRun(std::uint64_t run_seed) const {
   return chosen;
 }
 
+int Common::TicksPerSample(double controller_period) const {
+  constexpr double kMaxTicks = 1e6;
+  const double ticks = sample_period / controller_period;
+  if (ticks > kMaxTicks) {
+    throw ConfigError(name + ": sample_period " + parse::Format(sample_period) + " s is " +
+                      parse::Format(ticks) + " controller periods of " +
+                      parse::Format(controller_period) + " s, more than the " +
+                      std::to_string(static_cast<std::int64_t>(kMaxTicks)) + " a sample may have.");
+  }
+  const int whole = static_cast<int>(std::lround(ticks));
+  if (whole < 1 || std::abs(whole * controller_period - sample_period) > 1e-9 * sample_period) {
+    throw ConfigError(name + ": sample_period " + parse::Format(sample_period) +
+                      " s is not a multiple of the controller period " +
+                      parse::Format(controller_period) + " s.");
+  }
+  return whole;
+}
+
 std::vector<std::string> Common::FaultNames() const {
   std::vector<std::string> names;
   for (const FaultSpec& f : faults) {

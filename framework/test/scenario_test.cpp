@@ -28,7 +28,8 @@ const Syntax& Toy() {
   static const Syntax syntax = [] {
     Syntax s;
     s.keys = {"mode", "level", "level_levels", "dwell", "initial_level"};
-    s.faults = {{"valve", 0.5,
+    s.faults = {{"valve",
+                 0.5,
                  {{"shape", "step", "step|ramp",
                    [](const std::string& v) { return v == "step" || v == "ramp"; },
                    "shape must be step or ramp"}}},
@@ -75,8 +76,9 @@ TEST(ScenarioReader, ReadsTheCommonPartAndLeavesThePlantKeysToThePlant) {
 TEST(ScenarioReader, ErrorsNameTheLineTheKeyAndTheValue) {
   EXPECT_THAT(ErrorOf("duration = 100\nlevle = 3\n"),
               HasSubstr("toy.ini:2: unknown scenario key 'levle'; did you mean 'level'?"));
-  EXPECT_THAT(ErrorOf("duration = 100\nfault = valve 10 20 shape=square\n"),
-              HasSubstr("toy.ini:2: fault = 'valve 10 20 shape=square': shape must be step or ramp"));
+  EXPECT_THAT(
+      ErrorOf("duration = 100\nfault = valve 10 20 shape=square\n"),
+      HasSubstr("toy.ini:2: fault = 'valve 10 20 shape=square': shape must be step or ramp"));
   EXPECT_THAT(ErrorOf("duration = 100\nfault = sensor 10 20 shape=ramp\n"),
               HasSubstr("fault sensor takes no key 'shape' (it takes sign=random)"));
   EXPECT_THAT(ErrorOf("duration = 100\nfault = valve 10 20 size=1\n"),
@@ -87,7 +89,9 @@ TEST(ScenarioReader, ErrorsNameTheLineTheKeyAndTheValue) {
               HasSubstr("unknown parameter 'speed'; a drift changes one of: gain"));
   EXPECT_THAT(ErrorOf("sample_period = 1\n"), HasSubstr("toy.ini: the scenario needs 'duration"));
   const Reader r("duration = 100\nmode = quick\nlevel = 50:9\n", "toy.ini", Toy());
-  EXPECT_THAT(ConfigErrorOf([&] { r.Choice("mode", {"fast", "slow", "off"}, "off"); }),
+  EXPECT_THAT(ConfigErrorOf([&] {
+                r.Choice("mode", {"fast", "slow", "off"}, "off");
+              }),
               HasSubstr("toy.ini:2: scenario key 'mode' = 'quick' is not fast, slow or off."));
   EXPECT_THAT(ConfigErrorOf([&] { r.Staircase("level", "level_levels", "dwell", 0, 5); }),
               HasSubstr("toy.ini:3: scenario key 'level': value 9 is outside [0, 5]."));
@@ -100,8 +104,9 @@ TEST(ScenarioReader, ErrorsNameTheLineTheKeyAndTheValue) {
 TEST(ScenarioReader, APlantWithoutDriftParametersTakesNoDriftLines) {
   Syntax none = Toy();
   none.drift_parameters.clear();
-  EXPECT_THAT(ConfigErrorOf([&] { Reader("duration = 10\ndrift = gain 0 1 0.1\n", "t.ini", none); }),
-              HasSubstr("t.ini:2: unknown scenario key 'drift'"));
+  EXPECT_THAT(
+      ConfigErrorOf([&] { Reader("duration = 10\ndrift = gain 0 1 0.1\n", "t.ini", none); }),
+      HasSubstr("t.ini:2: unknown scenario key 'drift'"));
 }
 
 // The values of each signal at time t read from its own step list, the last step at or before t.

@@ -45,9 +45,6 @@ ship::PropellerTable ReadTable(const std::filesystem::path& file) {
 
 class ShipPropulsion final : public Plant {
  public:
-  // Controller ticks per sample: sample_period / controller_period.
-  static constexpr double kMaxTicks = 1e6;
-
   static void DeclareParams(ParamSchema& s) {
     s.Required("scenario", ParamType::kPath, "",
                "Scenario file (duration, sample_period, seed, mode, references, faults)");
@@ -99,23 +96,8 @@ class ShipPropulsion final : public Plant {
         substeps_(static_cast<int>(params.GetInt("substeps"))) {
     const auto file = params.GetPath("scenario");
     scenario_ = ship::ParseScenario(ReadTextFile(file, ship::kMaxScenarioBytes), file.string());
-    const double ticks = scenario_.sample_period / p_.controller_period;
-    if (ticks > kMaxTicks) {
-      throw ConfigError(
-          file.string() + ": sample_period " + parse::Format(scenario_.sample_period) + " s is " +
-          parse::Format(ticks) + " controller periods of " + parse::Format(p_.controller_period) +
-          " s, more than the " + std::to_string(static_cast<std::int64_t>(kMaxTicks)) +
-          " a sample may have.");
-    }
-    ticks_ = static_cast<int>(std::lround(ticks));
-    if (ticks_ < 1 || std::abs(ticks_ * p_.controller_period - scenario_.sample_period) >
-                          1e-9 * scenario_.sample_period) {
-      throw ConfigError(file.string() + ": sample_period " +
-                        parse::Format(scenario_.sample_period) +
-                        " s is not a multiple of the controller period " +
-                        parse::Format(p_.controller_period) + " s.");
-    }
-    samples_ = std::llround(scenario_.duration / scenario_.sample_period);
+    ticks_ = scenario_.TicksPerSample(p_.controller_period);
+    samples_ = scenario_.samples();
     n_ref_step_ = p_.n_ref_rate * p_.controller_period;
     integral_gain_ = p_.k_p * p_.controller_period / p_.t_i;
     t_ext_phi_ = std::exp(-p_.controller_period / p_.t_ext_tau);  // exact Gauss-Markov update
@@ -150,11 +132,9 @@ class ShipPropulsion final : public Plant {
     }
     // One flag per fault name of the file, whether or not a run draws it: the channels are the
     // same for every seed.
-    for (const auto& f : scenario_.faults) {
-      if (std::find(fault_names_.begin(), fault_names_.end(), f.name) == fault_names_.end()) {
-        fault_names_.push_back(f.name);
-        DeclareOutput(std::string(kFaultFlagPrefix) + f.name, ChannelKind::kFaultFlag);
-      }
+    fault_names_ = scenario_.FaultNames();
+    for (const std::string& name : fault_names_) {
+      DeclareOutput(std::string(kFaultFlagPrefix) + name, ChannelKind::kFaultFlag);
     }
     faults_.reserve(scenario_.faults.size());
     const double theta0 = scenario_.separate ? *scenario_.initial_pitch

@@ -30,41 +30,11 @@ using ::fdi::test::ConfigErrorOf;
 using ::fdi::test::ErrorOf;
 using ::fdi::test::MakeStage;
 using ::fdi::test::ReadText;
+using ::fdi::test::Record;
 using ::fdi::test::TempDir;
+using ::fdi::test::Trace;
 using ::fdi::test::WriteText;
 using ::testing::HasSubstr;
-
-// All samples of one run, by channel name.
-struct Trace {
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> rows;
-
-  std::size_t Index(const std::string& name) const {
-    const auto it = std::find(names.begin(), names.end(), name);
-    if (it == names.end()) {
-      ADD_FAILURE() << "no channel " << name;
-      return 0;
-    }
-    return static_cast<std::size_t>(it - names.begin());
-  }
-  double At(const std::string& name, std::size_t k) const { return rows.at(k)[Index(name)]; }
-  std::vector<double> Column(const std::string& name) const {
-    const std::size_t i = Index(name);
-    std::vector<double> column;
-    for (const auto& row : rows) column.push_back(row[i]);
-    return column;
-  }
-  std::size_t size() const { return rows.size(); }
-};
-
-Trace Record(Plant& plant, std::uint64_t seed = 1) {
-  Trace trace;
-  for (const auto& out : plant.outputs()) trace.names.push_back(out.name);
-  plant.Start(seed);
-  std::vector<double> row(plant.outputs().size());
-  while (plant.Step(row)) trace.rows.push_back(row);
-  return trace;
-}
 
 // A ship plant on scenario text `scenario` (written to `dir`/s.ini) with extra plant keys.
 Instance<Plant> MakeShip(const TempDir& dir, const std::string& scenario,

@@ -21,6 +21,7 @@
 #include "fdi/config.hpp"
 #include "fdi/error.hpp"
 #include "fdi/loader.hpp"
+#include "fdi/stage.hpp"
 #include "temp_dir.hpp"
 
 namespace fdi::test {
@@ -112,6 +113,38 @@ Instance<T> MakeStage(const std::string& text, const std::string& section,
   StageDeleter deleter = stage.get_deleter();
   stage.release();
   return Instance<T>(typed, std::move(deleter));
+}
+
+/// All samples of one run of a plant, by channel name.
+struct Trace {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+
+  std::size_t Index(const std::string& name) const {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == name) return i;
+    }
+    ADD_FAILURE() << "no channel " << name;
+    return 0;
+  }
+  double At(const std::string& name, std::size_t k) const { return rows.at(k)[Index(name)]; }
+  std::vector<double> Column(const std::string& name) const {
+    const std::size_t i = Index(name);
+    std::vector<double> column;
+    for (const auto& row : rows) column.push_back(row[i]);
+    return column;
+  }
+  std::size_t size() const { return rows.size(); }
+};
+
+/// Starts `plant` with `seed` and records every sample until it has no more.
+inline Trace Record(Plant& plant, std::uint64_t seed = 1) {
+  Trace trace;
+  for (const auto& out : plant.outputs()) trace.names.push_back(out.name);
+  plant.Start(seed);
+  std::vector<double> row(plant.outputs().size());
+  while (plant.Step(row)) trace.rows.push_back(row);
+  return trace;
 }
 
 }  // namespace fdi::test

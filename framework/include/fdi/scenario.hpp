@@ -1,7 +1,7 @@
 #pragma once
 
-// Scenario files of simulated plants (docs/scenarios.md): `key = value` lines with a duration, a
-// sample period, a seed, the plant's own keys (set-points, staircases, initial settings) and
+// Scenario files of simulated plants (docs/input-formats.md): `key = value` lines with a duration,
+// a sample period, a seed, the plant's own keys (set-points, staircases, initial settings) and
 // repeated `fault =` and `drift =` lines. Per run, the ranges `lo..hi` of a fault's start,
 // duration and size are drawn, and `faults_per_run` lines. A plant names its keys, its faults and
 // its drifting parameters in a Syntax; Reader checks a file against it and reads the common part.
@@ -160,6 +160,9 @@ struct Common {
   /// start, duration, change), from a generator of their own, so that adding a drift line moves
   /// neither the faults, the noise nor the staircases of a run.
   FDI_EXPORT std::vector<DriftSpec> DriftsOfRun(std::uint64_t run_seed) const;
+  /// The controller ticks of `controller_period` seconds in one sample: sample_period must be a
+  /// multiple of it, at most 1e6 of them (ConfigError naming the file otherwise).
+  FDI_EXPORT int TicksPerSample(double controller_period) const;
   /// The fault names of the lines, each once, in the order they first appear: a plant declares
   /// one flag channel per name, whether or not a run draws it.
   FDI_EXPORT std::vector<std::string> FaultNames() const;
