@@ -81,6 +81,15 @@ if(NOT FDI_SANITIZE)
   target_include_directories(fdi_bank_chain_test PRIVATE support)
   target_compile_definitions(fdi_bank_chain_test PRIVATE FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(fdi_bank_chain_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+  # The three-tank residual bank (examples/three_tank/bank.ini), the same way.
+  add_executable(fdi_three_tank_bank_test three_tank_bank_test.cpp)
+  target_link_libraries(fdi_three_tank_bank_test PRIVATE fdi GTest::gtest_main fdi_dev_flags
+    fdi_three_tank_builtin fdi_mlp_builtin fdi_difference_builtin fdi_two_sided_cusum_builtin)
+  target_include_directories(fdi_three_tank_bank_test PRIVATE support)
+  target_compile_definitions(fdi_three_tank_bank_test PRIVATE
+    FDI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(fdi_three_tank_bank_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()
 
 # fdi bench campaigns: figures, confusion matrices, dummies, thread counts, shards, the report

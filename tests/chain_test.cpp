@@ -537,6 +537,23 @@ TEST(Chain, AnIsolationWindowIsolatesOnTheAlarmsOfItsWholeSpan) {
               HasSubstr("has no key 'isolation_windw'"));
 }
 
+TEST(Chain, EitherSignNamesOnlyFaultsTheTestsList) {
+  test::TempDir dir;
+  WriteRecordings(dir);
+  static const PluginLoader loader = PluginLoader::BuiltIn();
+  const auto build = [&](const std::string& decision) {
+    Chain::Build(
+        Config::FromText(std::string(kCommon) + kLimits + decision, "chain.ini", dir.path()),
+        loader);
+  };
+  EXPECT_NO_THROW(build("[decision]\neither_sign = bias\n"));
+  EXPECT_THAT(test::ConfigErrorOf([&] { build("[decision]\neither_sign = bias drift\n"); }),
+              HasSubstr("chain.ini:"));
+  EXPECT_THAT(test::ConfigErrorOf([&] { build("[decision]\neither_sign = bias drift\n"); }),
+              HasSubstr("[decision] either_sign names 'drift', which no [test.NAME] lists in its "
+                        "faults."));
+}
+
 // The chain of kCommon + kLimits written in code, key by key.
 Config LimitsChainInCode(const fs::path& dir) {
   Config c("in-code", dir);

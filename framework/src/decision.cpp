@@ -18,7 +18,8 @@ std::vector<std::string> SignedFaults(const TestSpec& spec) {
   return written;
 }
 
-Decision::Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window)
+Decision::Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window,
+                   const std::vector<std::string>& either_sign)
     : tests_(std::move(tests)),
       blind_channel_(blind_channel),
       window_(isolation_window),
@@ -40,6 +41,9 @@ Decision::Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_
       if (sign < 0) s.down |= bit;
     }
   }
+  for (const auto& name : either_sign) {
+    if (of.contains(name)) of[name].either = true;
+  }
   std::map<Signature, std::vector<std::string>> by_signature;
   for (const auto& f : faults) by_signature[of[f]].push_back(f);
   for (const auto& [signature, names] : by_signature) {
@@ -60,7 +64,10 @@ int Decision::Isolate(std::uint64_t pattern, std::uint64_t up, std::uint64_t dow
   int best_size = 65;
   for (const auto& [signature, label] : signatures_) {
     if ((pattern & ~signature.tests) != 0) continue;
-    if ((up & signature.down) != 0 || (down & signature.up) != 0) continue;
+    const bool as_written = (up & signature.down) == 0 && (down & signature.up) == 0;
+    const bool flipped =
+        signature.either && (up & signature.up) == 0 && (down & signature.down) == 0;
+    if (!as_written && !flipped) continue;
     const int size = std::popcount(signature.tests);
     if (size < best_size) {
       best = label;

@@ -93,6 +93,67 @@ TEST(DecisionIsolation, SignsTellApartFaultsThatSetOffTheSameTests) {
   EXPECT_EQ(SignedFaults(d.tests()[0].spec), (std::vector<std::string>{"high+", "low-", "level"}));
 }
 
+TEST(DecisionIsolation, AFaultOfEitherSignExplainsItsMirroredPatternButNotAMix) {
+  // bias sets off test 0 up and tests 1 and 2 down, or (either sign) the mirror of that; leak
+  // sets off test 0 down alone; clog tests 0 up and 1 down.
+  const Decision d({Signed({"bias", "leak", "clog"}, {1, -1, 1}),
+                    Signed({"bias", "clog"}, {-1, -1}), Signed({"bias"}, {-1})},
+                   9, 0, {"bias"});
+  EXPECT_EQ(Label(d, Bits({0, 1, 2}), Bits({0}), Bits({1, 2})), "bias");     // as written
+  EXPECT_EQ(Label(d, Bits({0, 1, 2}), Bits({1, 2}), Bits({0})), "bias");     // mirrored
+  EXPECT_EQ(Label(d, Bits({0, 1, 2}), Bits({0, 1}), Bits({2})), "unknown");  // a mix of the two
+  EXPECT_EQ(Label(d, Bits({0}), 0, Bits({0})), "leak");  // fewer tests than the mirrored bias
+  EXPECT_EQ(Label(d, Bits({0, 1}), Bits({0}), Bits({1})), "clog");
+  EXPECT_EQ(Label(d, Bits({0, 1}), Bits({1}), Bits({0})), "bias");  // only the mirror fits
+  // Every pattern of the three tests (off, up, down, no direction) against the rule written out:
+  // a fault explains it when it lists every alarmed test and no direction contradicts its signs
+  // (for bias, as written or all flipped); the fewest tests win, a tie is ambiguous.
+  struct Fault {
+    const char* name;
+    int signs[3];  // per test: +1, -1, 0 (either way), 9 (not listed)
+    bool either;
+  };
+  const Fault faults[] = {
+      {"bias", {1, -1, -1}, true}, {"leak", {-1, 9, 9}, false}, {"clog", {1, -1, 9}, false}};
+  for (int code = 1; code < 64; ++code) {
+    int state[3];  // 0 off, 1 up, 2 down, 3 alarmed without a direction
+    std::uint64_t pattern = 0, up = 0, down = 0;
+    for (int i = 0; i < 3; ++i) {
+      state[i] = (code >> (2 * i)) & 3;
+      if (state[i] != 0) pattern |= Bits({i});
+      if (state[i] == 1) up |= Bits({i});
+      if (state[i] == 2) down |= Bits({i});
+    }
+    if (pattern == 0) continue;
+    std::string want = "unknown";
+    int fewest = 99;
+    for (const Fault& f : faults) {
+      bool fits = false;
+      for (const int flip : {1, -1}) {
+        if (flip < 0 && !f.either) continue;
+        bool ok = true;
+        for (int i = 0; i < 3; ++i) {
+          if (state[i] == 0) continue;
+          if (f.signs[i] == 9) ok = false;
+          const int expected = f.signs[i] == 9 ? 0 : f.signs[i] * flip;
+          if ((state[i] == 1 && expected < 0) || (state[i] == 2 && expected > 0)) ok = false;
+        }
+        fits = fits || ok;
+      }
+      if (!fits) continue;
+      int size = 0;
+      for (const int sign : f.signs) size += sign != 9;
+      if (size < fewest) {
+        fewest = size;
+        want = f.name;
+      } else if (size == fewest) {
+        want = "ambiguous";
+      }
+    }
+    EXPECT_EQ(Label(d, pattern, up, down), want) << "pattern code " << code;
+  }
+}
+
 // Bus channels of the judging tests.
 enum : int { kT, kR, kLo, kHi, kActive, kGate, kAlarm0, kAlarm1, kBlind, kDirection, kChannels };
 

@@ -57,13 +57,17 @@ struct JudgedTest {
 ///   alarm took (or no direction). Of the faults that explain it, the most specific (fewest
 ///   tests in its signature) wins; faults with equal signatures and signs share one label
 ///   ("a|b"). No fault explains it: "unknown"; several equally specific: "ambiguous".
+/// - A fault whose size may take either sign (`either_sign`, a sensor bias) also explains the
+///   pattern with every direction of its signature flipped, but not a mix of the two.
 class FDI_EXPORT Decision {
  public:
   /// At most 64 tests. `blind_channel` is where the decision writes 1 while any gate is closed.
   /// With an `isolation_window` of W samples, a fault is isolated W samples after the first
   /// alarm, on every alarm and direction seen since, and the window closes when more than W
   /// samples have passed without an alarm; with 0, each sample's alarms are isolated.
-  Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window = 0);
+  /// `either_sign` names the faults whose signatures also hold with every direction flipped.
+  Decision(std::vector<JudgedTest> tests, int blind_channel, std::int64_t isolation_window = 0,
+           const std::vector<std::string>& either_sign = {});
 
   const std::vector<JudgedTest>& tests() const { return tests_; }
   /// The isolation labels: one per fault signature (in order of signature), then "unknown" and
@@ -100,6 +104,7 @@ class FDI_EXPORT Decision {
     std::uint64_t tests = 0;
     std::uint64_t up = 0;
     std::uint64_t down = 0;
+    bool either = false;  // also with up and down swapped
     auto operator<=>(const Signature&) const = default;
   };
   // The alarm of test i at sample k, and its direction.

@@ -109,7 +109,18 @@ Decision MakeDecision(const Config& config, const std::vector<Slot>& slots, Wiri
   if (config.Find("decision") != nullptr) resolved.push_back(decision);
   const auto window = static_cast<std::int64_t>(
       std::llround(decision.GetDouble("isolation_window") / sample_period));
-  return Decision(std::move(tests), blind, window);
+  // Either sign only means something for a fault a test lists.
+  const std::vector<std::string> either = decision.GetList("either_sign");
+  for (const std::string& fault : either) {
+    const bool listed = std::any_of(tests.begin(), tests.end(), [&](const JudgedTest& t) {
+      return std::find(t.spec.faults.begin(), t.spec.faults.end(), fault) != t.spec.faults.end();
+    });
+    if (!listed) {
+      throw ConfigError(config.Origin("decision") + ": [decision] either_sign names '" + fault +
+                        "', which no [test.NAME] lists in its faults.");
+    }
+  }
+  return Decision(std::move(tests), blind, window, either);
 }
 
 }  // namespace fdi::chain

@@ -130,6 +130,9 @@ const ParamSchema& DecisionSchema() {
           "Isolate this long after the first alarm, on every alarm and direction seen since; "
           "the window closes after as long without an alarm (0: isolate each sample's alarms)")
         .Min(0.0);
+    s.Add("either_sign", ParamType::kList, "", "",
+          "Faults whose size may take either sign (a sensor bias): each signature holds as the "
+          "tests write it and with every direction flipped");
   });
 }
 
