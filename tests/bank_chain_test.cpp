@@ -9,13 +9,10 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <memory>
-#include <sstream>
 #include <string>
 
+#include "chain_test_support.hpp"
 #include "fdi/chain.hpp"
-#include "fdi/config.hpp"
-#include "fdi/loader.hpp"
 #include "fdi_test_support.hpp"
 
 namespace fdi {
@@ -24,29 +21,11 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kShip = fs::path(FDI_SOURCE_DIR) / "examples" / "ship";
-constexpr const char* kModels[] = {"model.fuel", "model.hull", "model.pitch"};
-
-// isolation.ini with its model files in `dir` and a short training (one restart, 80 epochs).
-std::unique_ptr<Chain> Build(const test::TempDir& dir) {
-  static const PluginLoader loader = PluginLoader::BuiltIn();
-  Config config = Config::FromFile(kShip / "isolation.ini");
-  for (const char* model : kModels) {
-    const std::string m(model);
-    config.Override(m + ".file=" + (dir / (m + ".json")).string());
-    config.Override(m + ".restarts=1");
-    config.Override(m + ".epochs=80");
-  }
-  return Chain::Build(config, loader);
-}
 
 TEST(BankChain, DetectsAndIsolatesEveryFaultOfTheTestRunWithoutFalseAlarms) {
   test::TempDir dir;
-  {
-    auto chain = Build(dir);
-    std::ostringstream log;
-    chain->Train(log);
-  }
-  auto chain = Build(dir);
+  auto chain =
+      test::TrainBriefly(kShip / "isolation.ini", {"model.fuel", "model.hull", "model.pitch"}, dir);
   for (const std::uint64_t seed : {1u, 2u, 3u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const MetricsSummary m = chain->Run(seed).metrics;

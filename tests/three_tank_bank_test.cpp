@@ -11,13 +11,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
-#include <memory>
-#include <sstream>
 #include <string>
 
+#include "chain_test_support.hpp"
 #include "fdi/chain.hpp"
-#include "fdi/config.hpp"
-#include "fdi/loader.hpp"
 #include "fdi_test_support.hpp"
 
 namespace fdi {
@@ -26,29 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kTanks = fs::path(FDI_SOURCE_DIR) / "examples" / "three_tank";
-constexpr const char* kModels[] = {"model.t1", "model.t2", "model.t3"};
-
-// bank.ini with its model files in `dir` and a short training (one restart, 80 epochs).
-std::unique_ptr<Chain> Build(const test::TempDir& dir) {
-  static const PluginLoader loader = PluginLoader::BuiltIn();
-  Config config = Config::FromFile(kTanks / "bank.ini");
-  for (const char* model : kModels) {
-    const std::string m(model);
-    config.Override(m + ".file=" + (dir / (m + ".json")).string());
-    config.Override(m + ".restarts=1");
-    config.Override(m + ".epochs=80");
-  }
-  return Chain::Build(config, loader);
-}
 
 TEST(ThreeTankBank, DetectsAndIsolatesEveryFaultOfTheTestRunWithoutFalseAlarms) {
   test::TempDir dir;
-  {
-    auto chain = Build(dir);
-    std::ostringstream log;
-    chain->Train(log);
-  }
-  auto chain = Build(dir);
+  auto chain = test::TrainBriefly(kTanks / "bank.ini", {"model.t1", "model.t2", "model.t3"}, dir);
   // A leak and a pump loss of one tank take the same flow from the same balance.
   const std::map<std::string, std::string> group = {{"leak1", "leak1|pump1"},
                                                     {"pump1", "leak1|pump1"},
