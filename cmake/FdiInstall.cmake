@@ -16,6 +16,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/fdiConfigVersion.cm
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/fdiConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/fdiConfigVersion.cmake cmake/FdiPlugin.cmake
+              cmake/FdiTesting.cmake
         DESTINATION ${FDI_CMAKE_DIR})
 
 # A pkg-config file beside the CMake package, relocatable: its prefix is found from its own folder.

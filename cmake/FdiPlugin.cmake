@@ -4,9 +4,9 @@
 # the one a config's `plugin =` picks; by convention it is also the plugin's folder name. This file
 # is installed with fdi, so out-of-tree plugins use the same function after find_package(fdi).
 #
-# In the fdi tree, the module lands in the build tree's plugin folder and an object library
-# fdi_NAME_builtin (built only when something links it) compiles the same sources with
-# FDI_STATIC_PLUGIN, for benchmarks and tests that link plugins statically.
+# An object library fdi_NAME_builtin (built only when something links it) compiles the same
+# sources with FDI_STATIC_PLUGIN, for tests (fdi_add_plugin_test) and benchmarks that link the
+# plugin statically. In the fdi tree, the module lands in the build tree's plugin folder.
 function(fdi_add_plugin name)
   cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;LIBRARIES")
   if(NOT ARG_SOURCES)
@@ -25,12 +25,15 @@ function(fdi_add_plugin name)
     target_link_libraries(${target} PRIVATE fdi_dev_flags)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${FDI_BUILD_PLUGIN_DIR})
     install(TARGETS ${target} LIBRARY DESTINATION ${FDI_INSTALL_PLUGIN_DIR})
-    add_library(fdi_${name}_builtin OBJECT EXCLUDE_FROM_ALL ${ARG_SOURCES})
-    target_link_libraries(fdi_${name}_builtin PUBLIC fdi::core ${ARG_LIBRARIES} PRIVATE fdi_dev_flags)
-    target_compile_definitions(fdi_${name}_builtin PRIVATE FDI_PLUGIN_NAME="${name}"
-                               FDI_STATIC_PLUGIN)
   else()
     include(GNUInstallDirs)
     install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fdi/plugins)
   endif()
+  add_library(fdi_${name}_builtin OBJECT EXCLUDE_FROM_ALL ${ARG_SOURCES})
+  target_link_libraries(fdi_${name}_builtin PUBLIC fdi::core ${ARG_LIBRARIES})
+  if(FDI_IN_TREE)
+    target_link_libraries(fdi_${name}_builtin PRIVATE fdi_dev_flags)
+  endif()
+  target_compile_definitions(fdi_${name}_builtin PRIVATE FDI_PLUGIN_NAME="${name}"
+                             FDI_STATIC_PLUGIN)
 endfunction()

@@ -10,6 +10,11 @@ cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 cmake -S "$source" -B "$work/build" -G "$generator" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/build" > "$work/build.log"
+# Its own test, with the helpers and the CMake function installed with fdi.
+ctest --test-dir "$work/build" --output-on-failure > "$work/ctest.log" ||
+  { cat "$work/ctest.log"; exit 1; }
+grep -q '100% tests passed, 0 tests failed out of 2' "$work/ctest.log" ||
+  { echo "the example's test did not run:"; cat "$work/ctest.log"; exit 1; } >&2
 # The plugin needs the core library, not the host.
 needed=$(readelf -d "$work/build/libfdi_level_alarm.so" | grep NEEDED)
 grep -q 'libfdi-core\.so' <<< "$needed"

@@ -22,6 +22,7 @@
 #include "fdi/error.hpp"
 #include "fdi/loader.hpp"
 #include "fdi/stage.hpp"
+#include "fdi/testkit.hpp"
 #include "temp_dir.hpp"
 
 namespace fdi::test {
@@ -46,31 +47,18 @@ inline std::string ReadText(const std::filesystem::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-namespace detail {
-/// Runs `action`; the what() of the E it throws, or nothing when it throws none.
-template <class E, class F>
-std::optional<std::string> MessageOf(F&& action) {
-  try {
-    std::forward<F>(action)();
-  } catch (const E& e) {
-    return e.what();
-  }
-  return std::nullopt;
-}
-}  // namespace detail
-
 /// Runs `action` and returns the what() of the fdi::Error it throws, or "" when it throws none.
 /// Other exceptions pass through.
 template <class F>
 std::string ErrorOf(F&& action) {
-  return detail::MessageOf<Error>(std::forward<F>(action)).value_or("");
+  return testkit::MessageOf<Error>(std::forward<F>(action)).value_or("");
 }
 
 /// Runs `action` and returns the what() of the ConfigError it throws; fails the test when it
 /// throws nothing. Other exceptions (other fdi::Errors too) pass through.
 template <class F>
 std::string ConfigErrorOf(F&& action) {
-  std::optional<std::string> message = detail::MessageOf<ConfigError>(std::forward<F>(action));
+  std::optional<std::string> message = testkit::MessageOf<ConfigError>(std::forward<F>(action));
   if (!message) ADD_FAILURE() << "expected a ConfigError";
   return message.value_or("");
 }
@@ -98,53 +86,8 @@ inline std::vector<double> Gaussian(std::size_t n, double mean, double sigma, st
   return x;
 }
 
-/// Creates the stage of `section` in INI `text` (which sets `plugin =`) from the plugins compiled
-/// into the test (FDI_STATIC_PLUGIN), with paths taken relative to `base_dir`.
-template <class T>
-Instance<T> MakeStage(const std::string& text, const std::string& section,
-                      const std::filesystem::path& base_dir = std::filesystem::current_path()) {
-  static const PluginLoader loader = PluginLoader::BuiltIn();
-  const Config config = Config::FromText(text, "test.ini", base_dir);
-  const auto plugin = loader.Open(config.Value(section, "plugin"));
-  const Params params = Resolve(config, section, plugin->schema(), plugin->name());
-  Instance<Stage> stage = plugin->Create(params);
-  T* typed = dynamic_cast<T*>(stage.get());
-  if (typed == nullptr) throw std::runtime_error("the stage has another role");
-  StageDeleter deleter = stage.get_deleter();
-  stage.release();
-  return Instance<T>(typed, std::move(deleter));
-}
-
-/// All samples of one run of a plant, by channel name.
-struct Trace {
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> rows;
-
-  std::size_t Index(const std::string& name) const {
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      if (names[i] == name) return i;
-    }
-    ADD_FAILURE() << "no channel " << name;
-    return 0;
-  }
-  double At(const std::string& name, std::size_t k) const { return rows.at(k)[Index(name)]; }
-  std::vector<double> Column(const std::string& name) const {
-    const std::size_t i = Index(name);
-    std::vector<double> column;
-    for (const auto& row : rows) column.push_back(row[i]);
-    return column;
-  }
-  std::size_t size() const { return rows.size(); }
-};
-
-/// Starts `plant` with `seed` and records every sample until it has no more.
-inline Trace Record(Plant& plant, std::uint64_t seed = 1) {
-  Trace trace;
-  for (const auto& out : plant.outputs()) trace.names.push_back(out.name);
-  plant.Start(seed);
-  std::vector<double> row(plant.outputs().size());
-  while (plant.Step(row)) trace.rows.push_back(row);
-  return trace;
-}
+using testkit::MakeStage;
+using testkit::Record;
+using testkit::Trace;
 
 }  // namespace fdi::test
