@@ -156,6 +156,19 @@ TEST(FixedThreshold, HandComputedCalibration) {
   EXPECT_NEAR(l.hi, 5.0 + 2.0 * std::sqrt(32.0 / 7.0), 1e-14);
 }
 
+TEST(FixedThreshold, TheTestKitCalibratesItAndRunsItOnGivenSamples) {
+  // The helpers of fdi/testkit.hpp on the hand computation above: limits 5 -+ 2 sqrt(32 / 7) at
+  // every sample, whatever the residual.
+  const auto t = MakeThreshold("k = 2\nresidual = r\n");
+  testkit::Calibrate(*t, {{2}, {4}, {4}, {4}, {5}, {5}, {7}, {9}});
+  const auto out = testkit::RunStage(*t, {{0.0}, {100.0}, {-3.0}});
+  ASSERT_EQ(out.size(), 3u);
+  for (const auto& row : out) {
+    EXPECT_NEAR(row[0], 5.0 - 2.0 * std::sqrt(32.0 / 7.0), 1e-14);
+    EXPECT_NEAR(row[1], 5.0 + 2.0 * std::sqrt(32.0 / 7.0), 1e-14);
+  }
+}
+
 TEST(FixedThreshold, CalibrationKeepsSigmaOnALargeOffset) {
   // Mean 1e9, sigma 1e-3: a one-pass sum of squares would cancel every digit of sigma. Against a
   // long double two-pass reference, sigma must hold to 0.1 % and the mean to 1 % of sigma (the
